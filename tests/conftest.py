@@ -1,3 +1,5 @@
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -33,3 +35,15 @@ def g5_unsteady(g5):
     from tmflutter.identify import identify
     prop, settings = g5
     return identify(prop, [prop.reference], "rigid", "unsteady", settings)
+
+
+@pytest.fixture(scope="session")
+def quick_study_dir(tmp_path_factory):
+    """The README's main job: the quick sensitivity study from the project directory; its output
+    directory and the finished process."""
+    out = tmp_path_factory.mktemp("quick_study")
+    script = Path(sys.executable).with_name("tmflutter")
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "tmflutter.cli"]
+    proc = subprocess.run(cmd + ["sensitivity", "--study", "quick", "--jobs", "2", "--quiet", "-o", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    return out, proc

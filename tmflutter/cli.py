@@ -298,6 +298,122 @@ def cmd_aircraft(args) -> int:
     return 0
 
 
+def cmd_sensitivity(args) -> int:
+    from datetime import datetime, timezone
+    from .identify import LINEARITY_LIMIT
+    from .sensitivity import Study, StudyInputs, run_study, write_outputs
+    from .store import ensure_directory
+    pylon_path = args.pylon_model or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
+    inputs = StudyInputs.from_files(args.propeller, args.variants, pylon_path, args.aircraft_model)
+    prop = inputs.propeller
+    study = Study.named(args.study, inputs.variants, args.aero)
+    out = ensure_directory(args.output)
+    n_id = len(study.configurations) * len(study.airspeed_factors)
+    _err(f"study {study.name}: {len(study.configurations)} configurations of {prop.name} ({args.aero}), "
+         f"{n_id} identifications; cache in {out / 'cache'}")
+    table = run_study(study, inputs, out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet)
+    st = table.statistics
+    context = {"propeller": f"{prop.name} ({args.propeller})",
+               "created_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+               "airspeeds": ", ".join(f"{op.airspeed_m_s:.4g}" for op in study.operating_points(prop))}
+    paths = write_outputs(table, out, context)
+    _err(f"{st['identifications_computed']} identifications computed, {st['identifications_reused']} reused; "
+         f"{st['evaluations_computed']} evaluations computed, {st['evaluations_reused']} reused; "
+         f"{st['wall_s']:.1f} s ({st['workers']})")
+    for r in table.rows:
+        res = r.result
+        _err(f"  {res.variant:16s} {res.blades:8s} ω_stab {res.omega_stab_rad_s:8.4f} rad/s "
+             f"({100 * r.d_omega_stab:+7.3f} %)   V_F {res.V_F_m_s:8.2f} m/s ({r.dV_F_m_s:+7.2f} m/s)")
+    _err(f"wrote {', '.join(str(p) for p in paths)}")
+    if args.json:
+        print(json.dumps(table.to_dict()))
+    status = 0
+    bad = [f"{r.result.variant}-{r.result.blades}" for r in table.rows if r.result.linearity_error > LINEARITY_LIMIT]
+    if bad:
+        _err(f"tmflutter: warning: linearity self-check failed for {', '.join(bad)} (see report.md)")
+        status = 1
+    if table.failures:
+        name, why = next(iter(table.failures.items()))
+        more = f" and {len(table.failures) - 1} more" if len(table.failures) > 1 else ""
+        _err(f"tmflutter: warning: no result for {name}: {why}{more} (listed in report.md)")
+        status = 1
+    return status
+
+
+def cmd_timedomain(args) -> int:
+    from .flutter import finite_or_none
+    from .identify import identify
+    from .pylon import PylonModel, pylon_modes
+    from .store import read_transfer_matrix
+    from .timedomain import TransientSettings, time_domain_modes, validation_sweep
+    if args.sweep is None and (args.f_pitch is None or args.f_yaw is None):
+        raise InputError("give --f-pitch and --f-yaw, or --sweep F_MIN F_MAX N for the validation sweep")
+    if args.sweep is not None and (args.f_pitch is not None or args.f_yaw is not None):
+        raise InputError("--sweep runs the diagonal f_pitch = f_yaw itself; leave out --f-pitch and --f-yaw")
+    if args.sweep is not None:
+        f_min, f_max, n = args.sweep
+        if not (0.0 < f_min < f_max <= 1000.0 and 2 <= n <= 200 and n == int(n)):
+            raise InputError("--sweep needs 0 < F_MIN < F_MAX ≤ 1000 Hz and an integer 2 ≤ N ≤ 200 points")
+    if args.plot:
+        _check_plot_path(args.plot)
+    prop, settings, ops = _load_configuration(args)
+    op = ops[0]
+    pylon_path = args.model or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
+    pylon = PylonModel.from_toml(pylon_path) if pylon_path else PylonModel()
+    transient = TransientSettings(duration_s=args.duration)
+    if args.transfer_matrix:
+        tm = read_transfer_matrix(args.transfer_matrix)
+        wanted = (prop.name, prop.variant, args.blades, args.aero)
+        found = (tm.propeller, tm.variant, tm.blades, tm.aero_model)
+        if found != wanted or not math.isclose(tm.airspeed_m_s[0], op.airspeed_m_s, rel_tol=1e-9):
+            raise InputError(f"{args.transfer_matrix} holds {'/'.join(found)} at {tm.airspeed_m_s[0]:.4g} m/s, not "
+                             f"{'/'.join(wanted)} at {op.airspeed_m_s:.4g} m/s")
+    else:
+        _err(f"identifying H of {prop.name} / {prop.variant} / {args.blades} / {args.aero} at {op.airspeed_m_s:g} m/s "
+             "for the TM prediction")
+        tm = identify(prop, [op], args.blades, args.aero, settings, jobs=args.jobs, progress=not args.quiet)
+    if args.sweep is not None:
+        sweep = validation_sweep(prop, op, args.blades, args.aero, settings, pylon, tm,
+                                 np.linspace(f_min, f_max, int(n)), transient, progress=not args.quiet)
+        out = {"f_hz": sweep.f_hz.tolist(), "time_domain_damping_ratio": sweep.time_domain.tolist(),
+               "tm_damping_ratio": sweep.tm.tolist(), "time_domain_frequency_hz": sweep.time_domain_frequency_hz.tolist(),
+               "tm_frequency_hz": sweep.tm_frequency_hz.tolist(),
+               "omega_stab_tm_rad_s": finite_or_none(sweep.omega_stab_tm_rad_s),
+               "omega_stab_time_domain_rad_s": finite_or_none(sweep.omega_stab_time_domain_rad_s)}
+        if args.plot:
+            from .plots import save
+            save(sweep.plot(), args.plot)
+            _err(f"wrote {args.plot}")
+        if args.json:
+            print(json.dumps(out))
+        else:
+            _err(f"{sweep.label}: least damping ratio on the diagonal")
+            _err(f"{'f [Hz]':>8s} {'time domain':>12s} {'TM':>10s}")
+            for f, a, b in zip(sweep.f_hz, sweep.time_domain.min(axis=1), sweep.tm.min(axis=1)):
+                _err(f"{f:8.3f} {a:+12.5f} {b:+10.5f}")
+            _err(f"ω_stab: TM {sweep.omega_stab_tm_rad_s:.3f} rad/s, time domain "
+                 f"{sweep.omega_stab_time_domain_rad_s:.3f} rad/s")
+        return 0
+    modes = time_domain_modes(prop, op, args.blades, args.aero, settings, pylon, args.f_pitch, args.f_yaw, transient)
+    prediction = pylon_modes(tm, pylon, np.array([args.f_pitch]), np.array([args.f_yaw]), 0).to_dict((0,))
+    out = modes.to_dict()
+    out["tm_prediction"] = prediction
+    if args.plot:
+        from .plots import save
+        save(modes.plot(), args.plot)
+        _err(f"wrote {args.plot}")
+    if args.json:
+        print(json.dumps(out))
+    else:
+        _err(f"{modes.transient.label} on the pylon at f_pitch = {args.f_pitch:g} Hz, f_yaw = {args.f_yaw:g} Hz "
+             f"(fit residual {modes.fit.residual:.1e})")
+        _err(f"  {'mode':16s} {'time domain':>22s} {'TM (pylon --at)':>24s}")
+        for m, p in zip(out["modes"], prediction["modes"]):
+            _err(f"  {m['label']:16s} {m['frequency_hz']:8.4f} Hz ζ {m['damping_ratio']:+.5f}   "
+                 f"{p['frequency_hz']:8.4f} Hz ζ {p['damping_ratio']:+.5f} ({p['label']})")
+    return 0
+
+
 def _check_op(op: int, tm, path) -> None:
     if not 0 <= op < tm.n_operating_points:
         raise InputError(f"--op {op} is out of range: {path} holds {tm.n_operating_points} operating points")
@@ -420,6 +536,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--propeller", default="propeller_models/g5.toml", help="propeller whose rotor mass the hubs carry")
     p.add_argument("-o", "--output", required=True, help="output HDF5 file")
     p.set_defaults(func=cmd_build_aircraft)
+
+    p = sub.add_parser("sensitivity", help="the blade-parameter sensitivity study: Δω_stab, ΔV_F and derivative changes")
+    p.add_argument("--study", choices=("paper", "quick"), default="paper",
+                   help="paper: every variant (SPEC §5); quick: a few at coarse settings (default: paper)")
+    p.add_argument("--propeller", default="propeller_models/g5.toml", help="propeller TOML file")
+    p.add_argument("--variants", help="variants TOML file (default: variants.toml beside the propeller file)")
+    p.add_argument("--aero", choices=("quasi-steady", "unsteady"), default="unsteady",
+                   help="blade aerodynamics (default: unsteady)")
+    p.add_argument("--pylon-model", help="pylon TOML file (default: aircraft/pylon.toml)")
+    p.add_argument("--aircraft-model", default="aircraft/generic_turboprop.h5", help="aircraft model file")
+    p.add_argument("--jobs", type=_positive_int, default=1, help="worker processes on this machine")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the tasks on a Dask distributed cluster "
+                   "(e.g. tcp://host:8786) instead of local processes")
+    p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory (holds the cache too)")
+    p.set_defaults(func=cmd_sensitivity)
+
+    p = sub.add_parser("timedomain", help="direct time simulation of the propeller on the pylon: whirl modes "
+                       "from the transient next to the TM prediction")
+    _add_configuration(p)
+    p.add_argument("--aero", choices=("quasi-steady", "unsteady"), default="unsteady",
+                   help="blade aerodynamics (default: unsteady)")
+    p.add_argument("--f-pitch", type=_support_frequency, metavar="HZ", help="pitch support frequency [Hz]")
+    p.add_argument("--f-yaw", type=_support_frequency, metavar="HZ", help="yaw support frequency [Hz]")
+    p.add_argument("--sweep", nargs=3, type=_positive_float, metavar=("F_MIN", "F_MAX", "N"),
+                   help="validation sweep on the diagonal f_pitch = f_yaw with the time-domain ω_stab")
+    p.add_argument("--model", help="pylon TOML file (default: aircraft/pylon.toml)")
+    p.add_argument("--transfer-matrix", metavar="H.h5", help="identified H of the same configuration for the TM "
+                   "prediction (default: identify it now)")
+    p.add_argument("--duration", type=_positive_float, default=4.0, help="simulated time [s] (default 4)")
+    p.add_argument("--jobs", type=_positive_int, default=1, help="worker processes for the identification")
+    p.add_argument("--plot", help="transient with the fitted modes, or the sweep's damping plot (PNG/PDF/SVG)")
+    p.add_argument("--json", action="store_true", help="print JSON on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_timedomain)
 
     p = sub.add_parser("modes", help="natural frequencies of the elastic blade, non-rotating and rotating")
     _add_configuration(p, speeds=False, blades=False)

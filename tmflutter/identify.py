@@ -301,7 +301,7 @@ def identify(prop: Propeller, operating_points: list[OperatingPoint], blades: st
         if jobs > 1:
             method = "fork" if "fork" in _start_methods() else "spawn"
             executor = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context(method),
-                                           initializer=_ignore_interrupts)
+                                           initializer=worker_init)
         for k, op in enumerate(operating_points):
             trim = trim_windmilling(prop, op, blades, aero_model, settings)
             trims.append(trim)
@@ -349,10 +349,14 @@ def identify(prop: Propeller, operating_points: list[OperatingPoint], blades: st
     return replace(tm, isotropy_error=iso)
 
 
-def _ignore_interrupts():
-    # Ctrl-C reaches the whole process group: let the parent stop the pool, quietly
+def worker_init():
+    """Start of a pool worker: Ctrl-C reaches the whole process group — let the parent stop the
+    pool, quietly; one BLAS thread per worker (the workers already fill the cores: two workers with
+    two BLAS threads each made the p-k sweeps 2.2 times slower)."""
     import signal
+    from threadpoolctl import threadpool_limits
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threadpool_limits(1)
 
 
 def check_operating_points(prop: Propeller, operating_points, settings: IdentificationSettings,
@@ -396,3 +400,25 @@ def rotor_mass_properties(cm: CompiledModel) -> tuple[float, float]:
     carrier_inertia = cm.model.body_inertia[mujoco.mj_name2id(cm.model, mujoco.mjtObj.mjOBJ_BODY, "carrier")]
     dy, dth = cm.carrier_dof[1], cm.carrier_dof[4]
     return (float(full[dy, dy] - arm[dy] - carrier_mass), float(full[dth, dth] - arm[dth] - carrier_inertia[1]))
+
+
+_PER_OPERATING_POINT = ("airspeed_m_s", "rotor_speed_rad_s", "density_kg_m3", "collective_rad", "thrust_N",
+                        "torque_Nm", "H", "H_inertial", "linearity_error", "isotropy_error")
+
+
+def combine_operating_points(parts: list[TransferMatrix], inputs_sha256: str) -> TransferMatrix:
+    """One transfer matrix from identifications of the same configuration at single operating
+    points (in the given order) — what ``identify`` returns for all of them at once; the rotor's
+    inertia is the first part's, as ``identify`` takes the first operating point's."""
+    if not parts:
+        raise InputError("no transfer matrix to combine")
+    first = parts[0]
+    for p in parts[1:]:
+        same = (p.propeller, p.variant, p.blades, p.aero_model, p.settings) == \
+            (first.propeller, first.variant, first.blades, first.aero_model, first.settings)
+        if not same or not np.array_equal(p.omega_rad_s, first.omega_rad_s):
+            raise InputError(f"cannot combine {p.propeller}/{p.variant}/{p.blades}/{p.aero_model} with "
+                             f"{first.propeller}/{first.variant}/{first.blades}/{first.aero_model}: different "
+                             "configurations or settings")
+    stacked = {name: np.concatenate([np.asarray(getattr(p, name)) for p in parts]) for name in _PER_OPERATING_POINT}
+    return replace(first, **stacked, inputs_sha256=inputs_sha256)

@@ -306,6 +306,20 @@ def _call_model_data(typingctx, function, model_ptr, data_ptr):
 
 
 @numba.njit(cache=True)
+def _aero_step(step1, step2, model_ptr, data_ptr, n, xpos, xmat, xipos, cvel, subtree_com, root_body, bodies, starts,
+               sec, state, work, params, xfrc_applied, aero_on):
+    """One MuJoCo step with the strip-theory loads between its two halves (the flow states start at
+    their steady values in the first step)."""
+    _call_model_data(step1, model_ptr, data_ptr)
+    if aero_on:
+        if n == 0:
+            init_aero_state(xpos, xmat, cvel, subtree_com, root_body, bodies, starts, sec, state, params)
+        apply_aero_loads(xpos, xmat, xipos, cvel, subtree_com, root_body, bodies, starts, sec, state,
+                         work, params, xfrc_applied)
+    _call_model_data(step2, model_ptr, data_ptr)
+
+
+@numba.njit(cache=True)
 def run_loop(step1, step2, model_ptr, data_ptr, n_steps, qpos, qvel, qfrc_applied, carrier_q, carrier_d,
               traj_q, traj_v, traj_a, armature, spin_q, spin_d, spin0, spin_rate, dt, sensordata, force_adr, torque_adr,
               xpos, xmat, xipos, cvel, subtree_com, root_body, bodies, starts, sec, state, work, params,
@@ -320,13 +334,8 @@ def run_loop(step1, step2, model_ptr, data_ptr, n_steps, qpos, qvel, qfrc_applie
         spin = spin0 + spin_rate * n * dt
         qpos[spin_q] = spin
         qvel[spin_d] = spin_rate
-        _call_model_data(step1, model_ptr, data_ptr)
-        if aero_on:
-            if n == 0:
-                init_aero_state(xpos, xmat, cvel, subtree_com, root_body, bodies, starts, sec, state, params)
-            apply_aero_loads(xpos, xmat, xipos, cvel, subtree_com, root_body, bodies, starts, sec, state,
-                                  work, params, xfrc_applied)
-        _call_model_data(step2, model_ptr, data_ptr)
+        _aero_step(step1, step2, model_ptr, data_ptr, n, xpos, xmat, xipos, cvel, subtree_com, root_body, bodies,
+                   starts, sec, state, work, params, xfrc_applied, aero_on)
         # sensor values after the step belong to the state before it
         c, s = math.cos(spin), math.sin(spin)
         for base, off in ((force_adr, 0), (torque_adr, 3)):
@@ -337,3 +346,20 @@ def run_loop(step1, step2, model_ptr, data_ptr, n_steps, qpos, qvel, qfrc_applie
         out_spin[n] = spin
 
 
+
+
+@numba.njit(cache=True)
+def run_free_loop(step1, step2, model_ptr, data_ptr, n_steps, qpos, qvel, spin_q, spin_d, spin0, spin_rate, dt,
+                  xpos, xmat, xipos, cvel, subtree_com, root_body, bodies, starts, sec, state, work, params,
+                  xfrc_applied, aero_on, record_q, record_d, out_q, out_v):
+    """The propeller on a free (spring-supported) mount: only the spin is prescribed; the
+    positions and velocities of the DOFs ``record_q``/``record_d`` are recorded before each step."""
+    for n in range(n_steps):
+        spin = spin0 + spin_rate * n * dt
+        qpos[spin_q] = spin
+        qvel[spin_d] = spin_rate
+        for j in range(record_q.shape[0]):
+            out_q[n, j] = qpos[record_q[j]]
+            out_v[n, j] = qvel[record_d[j]]
+        _aero_step(step1, step2, model_ptr, data_ptr, n, xpos, xmat, xipos, cvel, subtree_com, root_body, bodies,
+                   starts, sec, state, work, params, xfrc_applied, aero_on)

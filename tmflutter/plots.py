@@ -192,3 +192,124 @@ def plot_vg(result, axes=None, n_label: int = 6):
     ax_g.legend(fontsize=7, ncol=2, loc="upper left")
     ax_g.set_title(f"p-k sweep, {result.propeller or 'no propellers'}", fontsize=9)
     return np.asarray(axes)
+
+
+_BLADE_COLOURS = {"rigid": "tab:blue", "elastic": "tab:orange"}
+_SYMBOLS = {"Cy_theta": "C_{y\\theta}", "Cz_theta": "C_{z\\theta}", "Cm_theta": "C_{m\\theta}",
+            "Cn_theta": "C_{n\\theta}", "Cy_q": "C_{yq}", "Cz_q": "C_{zq}", "Cm_q": "C_{mq}", "Cn_q": "C_{nq}"}
+
+
+def _grouped_bars(ax, table, value, ylabel: str, bound=None):
+    """Bars of ``value(row)`` per variant, rigid and elastic side by side; missing values are
+    left out (a variant defined for one blade model only, no vertex, no flutter).  Where the value
+    is missing and ``bound(row)`` gives a lower bound, a hatched bar with an arrow shows it."""
+    names = table.variants
+    x = np.arange(len(names))
+    width = 0.38
+    for k, blades in enumerate(("rigid", "elastic")):
+        heights = np.full(len(names), np.nan)
+        bounds = np.full(len(names), np.nan)
+        for i, name in enumerate(names):
+            try:
+                row = table.row(name, blades)
+            except KeyError:
+                continue
+            heights[i] = value(row)
+            if bound is not None and not np.isfinite(heights[i]):
+                bounds[i] = bound(row)
+        xs = x + (k - 0.5) * width
+        if np.any(np.isfinite(heights)):
+            ax.bar(xs, np.nan_to_num(heights), width, color=_BLADE_COLOURS[blades], label=blades)
+        if np.any(np.isfinite(bounds)):
+            ok = np.isfinite(bounds)
+            ax.bar(xs[ok], bounds[ok], width, facecolor="none", edgecolor=_BLADE_COLOURS[blades], hatch="///",
+                   label=f"{blades}: at least (no flutter in range)")
+            ax.plot(xs[ok], bounds[ok], "^", color=_BLADE_COLOURS[blades], ms=6)
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    ax.set_xticks(x)
+    ax.set_xticklabels(names, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, axis="y", lw=0.4)
+    ax.set_xlim(-0.7, len(names) - 0.3)
+    return ax
+
+
+def plot_sensitivity_derivatives(table, axes=None, names=None):
+    """Relative change [%] of the pitch derivatives against the nominal blade, a panel per
+    derivative; returns the axes."""
+    from .sensitivity import CHART_DERIVATIVES
+    names = names or CHART_DERIVATIVES
+    if axes is None:
+        fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), constrained_layout=True)
+    for ax, name in zip(np.ravel(axes), names):
+        _grouped_bars(ax, table, lambda r, n=name: 100.0 * r.d_derivatives[n], "relative change [%]")
+        ax.set_title(f"$\\Delta {_SYMBOLS[name]}$")
+    np.ravel(axes)[0].legend(fontsize=8)
+    np.ravel(axes)[0].figure.suptitle(f"Propeller derivatives at the reference point — study {table.study.name}, "
+                                      f"{table.study.aero_model} aerodynamics")
+    return axes
+
+
+def plot_sensitivity_bars(table, which: str, ax=None):
+    """Δω_stab [%] of the pylon model (``which="pylon"``) or ΔV_F [m/s] of the aircraft
+    (``"aircraft"``) per variant, rigid and elastic side by side; returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(11, 5), constrained_layout=True)
+    if which == "pylon":
+        _grouped_bars(ax, table, lambda r: 100.0 * r.d_omega_stab, "$\\Delta\\omega_{stab}$ [%]  (> 0: less stable)")
+        ax.set_title(f"Simplified pylon model: change of the stability vertex — study {table.study.name}")
+    else:
+        _grouped_bars(ax, table, lambda r: r.dV_F_m_s, "$\\Delta V_F$ [m/s]  (< 0: less stable)",
+                      bound=lambda r: r.dV_F_lower_bound_m_s)
+        ax.set_title(f"Generic twin turboprop: change of the flutter speed — study {table.study.name}")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_transient(modes, axes=None):
+    """Pitch and yaw of a free-decay run with the fitted whirl modes overlaid (fitted window
+    shaded); returns the axes."""
+    tr = modes.transient
+    if axes is None:
+        fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
+    t0, t1 = modes.window_s
+    dt = float(np.median(np.diff(tr.time_s)))
+    t = tr.time_s[(tr.time_s >= t0) & (tr.time_s <= t1)]
+    k = np.round((t - t0) / dt).astype(int)
+    fitted = np.zeros((2, len(t)))
+    for j, p in enumerate(modes.fit.p):
+        fitted += 2.0 * (modes.fit.residues[:, j:j + 1] * np.exp(p * dt * k)[None, :]).real
+    text = ", ".join(f"{f:.3f} Hz ζ = {z:+.4f} ({w or 'static'})"
+                     for f, z, w in zip(modes.frequency_hz, modes.damping_ratio, modes.whirl))
+    for ax, c, name in zip(axes, range(2), ("pitch θ", "yaw ψ")):
+        ax.plot(tr.time_s, 1e3 * tr.angles_rad[:, c], color="0.6", lw=0.8, label="simulation")
+        ax.plot(t, 1e3 * fitted[c], color="tab:red", lw=0.9, ls="--", label="fitted whirl modes")
+        ax.axvspan(t0, t1, color="tab:blue", alpha=0.05)
+        ax.set_ylabel(f"{name} [mrad]")
+        ax.grid(True, lw=0.4)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].set_title(f"{tr.label}, f_pitch = {tr.f_pitch_hz:g} Hz, f_yaw = {tr.f_yaw_hz:g} Hz\n{text}", fontsize=9)
+    axes[-1].set_xlabel("time [s]")
+    return axes
+
+
+def plot_validation_sweep(sweep, ax=None):
+    """Damping ratio of the two whirl modes against f_pitch = f_yaw from the direct time simulation
+    (markers) and the TM method (lines), with both stability boundaries; returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
+    for j, (colour, name) in enumerate((("tab:blue", "lower mode"), ("tab:orange", "upper mode"))):
+        ax.plot(sweep.f_hz, sweep.tm[:, j], color=colour, lw=1.2, label=f"TM, {name}")
+        ax.plot(sweep.f_hz, sweep.time_domain[:, j], "o", color=colour, mfc="none", label=f"time domain, {name}")
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    for value, style, name in ((sweep.omega_stab_tm_rad_s, "-", "TM"),
+                               (sweep.omega_stab_time_domain_rad_s, "--", "time domain")):
+        if math.isfinite(value):
+            ax.axvline(value / (2 * math.pi), color="tab:red", ls=style, lw=0.8,
+                       label=f"ω_stab {name} = {value:.2f} rad/s")
+    ax.set_xlabel("support frequency f_pitch = f_yaw [Hz]")
+    ax.set_ylabel("damping ratio ζ [-]  (< 0: unstable)")
+    ax.set_title(sweep.label, fontsize=9)
+    ax.grid(True, lw=0.4)
+    ax.legend(fontsize=8)
+    return ax

@@ -347,5 +347,9 @@ def stability_map(tm: TransferMatrix, model: PylonModel, op: int = 0) -> Stabili
 
 
 def relative_change(value: float, reference: float) -> float:
-    """Δω_stab = (ω_i − ω_ref)/ω_ref, positive meaning less stable."""
+    """(value − reference)/reference: Δω_stab (SPEC §6.1, positive meaning less stable) and, in the
+    sensitivity study, the change of a derivative (positive: larger magnitude, same sign); NaN
+    where either is missing or the reference is zero."""
+    if not (math.isfinite(value) and math.isfinite(reference)) or reference == 0.0:
+        return math.nan
     return (value - reference) / reference

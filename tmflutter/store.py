@@ -7,6 +7,7 @@ check ``schema`` and ``schema_version`` and refuse anything else with one clear 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -205,3 +206,73 @@ def read_aircraft_model(path: str | Path):
                 parameters=text(f.attrs["parameters_toml"]))
     except (KeyError, OSError, ValueError) as exc:
         raise FileFormatError(f"{path} is damaged or incomplete: {exc}") from None
+
+
+# --------------------------------------------------------------------------------------------
+# The sensitivity study's cache and reports
+
+def ensure_directory(path: str | Path) -> Path:
+    """Create ``path`` (and parents) if needed; refuse a path that is a file or not writable."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError(f"cannot use {path} as a directory: a file is in the way") from None
+    except OSError as exc:
+        raise InputError(f"cannot create directory {path}: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK):
+        raise InputError(f"directory {path} is not writable")
+    return path
+
+
+def remove_partial_files(folder: str | Path) -> int:
+    """Remove the temporary files of writes that a killed process left in ``folder``; returns how
+    many (a finished write has renamed its file, so these were never complete)."""
+    n = 0
+    for tmp in Path(folder).glob(".*.part"):
+        try:
+            tmp.unlink()
+            n += 1
+        except FileNotFoundError:
+            pass
+    return n
+
+
+def write_json(path: str | Path, data) -> None:
+    """Write a JSON file atomically."""
+    write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
+
+
+def read_cached_transfer_matrix(path: str | Path, key: str) -> TransferMatrix | None:
+    """A cached identification if ``path`` holds a readable one made from the inputs ``key``;
+    None otherwise (missing, damaged or stale entries are recomputed and overwritten)."""
+    if not Path(path).exists():
+        return None
+    try:
+        tm = read_transfer_matrix(path)
+    except FileFormatError:
+        return None
+    return tm if tm.inputs_sha256 == key else None
+
+
+def read_cached_result(path: str | Path, key: str) -> dict | None:
+    """A cached evaluation (the JSON written by the study) for the inputs ``key``, or None."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("key") != key or not isinstance(data.get("result"), dict):
+        return None
+    return data["result"]
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (the identity of a model file in cache keys)."""
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    return h.hexdigest()

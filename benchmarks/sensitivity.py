@@ -1,0 +1,109 @@
+"""Wall time of the sensitivity study on this machine, by stage, against bare MuJoCo stepping of the
+same simulations measured in the same run.
+
+    python benchmarks/sensitivity.py [--study paper|quick] [--jobs N] [--dir DIR]
+
+Runs the study from an empty cache (in a temporary directory, or DIR if given — then an existing
+cache there is reused and the figures say so) and prints one JSON object: the wall time; the time
+the workers spent in each stage (identification of rigid and of elastic configurations, pylon
+vertex, aircraft p-k sweep) and in writing the outputs; the floor set by bare ``mj_step`` of every
+simulation step of the study spread over the workers (the rate measured here, now) and the ratio
+to it; and the study's results (``sensitivity.csv`` as rows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from tmflutter.mjmodel import build_model  # noqa: E402
+from tmflutter.sensitivity import Study, StudyInputs, run_study, write_outputs  # noqa: E402
+from tmflutter.units import DEG_TO_RAD  # noqa: E402
+
+TARGET_S = 20 * 60.0  # issue 6: the paper study in at most 20 minutes on this 2-core machine
+
+
+def bare_rate(prop, settings, blades: str, n: int = 20000) -> tuple[float, float]:
+    """Best-of-three bare ``mj_step`` rate [steps/s] of a blade model, and its time step [s]."""
+    cm = build_model(prop, 30 * DEG_TO_RAD, blades, settings)
+    data = mujoco.MjData(cm.model)
+    data.qvel[cm.spin_dof] = prop.spin_sign * prop.reference.rotor_speed_rad_s
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        mujoco.mj_step(cm.model, data, nstep=n)
+        best = min(best, time.perf_counter() - t0)
+    return n / best, cm.timestep_s
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--study", choices=("paper", "quick"), default="paper")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--dir", help="study directory (default: a new temporary one)")
+    args = parser.parse_args()
+    inputs = StudyInputs.from_files(ROOT / "propeller_models" / "g5.toml", pylon=ROOT / "aircraft" / "pylon.toml",
+                                    aircraft=ROOT / "aircraft" / "generic_turboprop.h5")
+    prop = inputs.propeller
+    study = Study.named(args.study, inputs.variants)
+
+    # the floor: every pulse/reference run of the study stepped by bare MuJoCo, spread over the workers
+    rates = {b: bare_rate(prop, inputs.settings, b) for b in ("rigid", "elastic")}
+    runs_per_op = 26  # with and without air: a reference and six DOFs at two amplitudes
+    floor_s = 0.0
+    for config in study.configurations:
+        settings = study.settings(inputs.settings, config.blades)
+        dt = settings.timestep_for(config.blades)
+        steps = round((settings.lead_s + settings.record_s) / dt)
+        n_ops = len(study.airspeed_factors)
+        if config.blades == "rigid":
+            floor_s += n_ops * runs_per_op * steps / rates["rigid"][0]
+        else:  # half the runs on the elastic model, the no-air half on the locked-rigid one at the same step
+            floor_s += n_ops * runs_per_op / 2 * steps * (1.0 / rates["elastic"][0] + 1.0 / rates["rigid"][0])
+    floor_s /= args.jobs
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(args.dir) if args.dir else Path(tmp) / "study"
+        t0 = time.perf_counter()
+        table = run_study(study, inputs, out, jobs=args.jobs, progress=True)
+        t1 = time.perf_counter()
+        write_outputs(table, out, {"propeller": "g5", "created_utc": "", "airspeeds": ""})
+        t2 = time.perf_counter()
+        csv_rows = table.to_csv().splitlines()
+    st = table.statistics
+    wall = t2 - t0
+    result = {
+        "benchmark": "sensitivity",
+        "study": study.name,
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "mujoco": mujoco.__version__},
+        "jobs": args.jobs,
+        "configurations": len(study.configurations),
+        "identifications": {"computed": st["identifications_computed"], "reused": st["identifications_reused"]},
+        "wall_s": round(wall, 1),
+        "target_s": TARGET_S,
+        "within_target": bool(wall <= TARGET_S) if study.name == "paper" else None,
+        "worker_s_by_stage": {k: round(v, 1) for k, v in st["task_s"].items()},
+        "study_s": round(t1 - t0, 1),
+        "write_outputs_s": round(t2 - t1, 1),
+        "baseline": {"bare_mujoco_steps_per_s": {b: round(r) for b, (r, _) in rates.items()},
+                     "bare_stepping_floor_s": round(floor_s, 1),
+                     "wall_over_floor": round(wall / floor_s, 2)},
+        "failures": table.failures,
+        "sensitivity_csv": [row.split(",") for row in csv_rows],
+    }
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
