@@ -298,7 +298,9 @@ def plot_validation_sweep(sweep, ax=None):
     (markers) and the TM method (lines), with both stability boundaries; returns the axes."""
     if ax is None:
         fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
-    for j, (colour, name) in enumerate((("tab:blue", "lower mode"), ("tab:orange", "upper mode"))):
+    for j, colour in enumerate(("tab:blue", "tab:orange")):
+        whirl = sweep.whirl_tm[0, j]
+        name = f"{whirl} whirl" if whirl else ("lower mode", "upper mode")[j]
         ax.plot(sweep.f_hz, sweep.tm[:, j], color=colour, lw=1.2, label=f"TM, {name}")
         ax.plot(sweep.f_hz, sweep.time_domain[:, j], "o", color=colour, mfc="none", label=f"time domain, {name}")
     ax.axhline(0.0, color="0.3", lw=0.6)
