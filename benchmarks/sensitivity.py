@@ -92,7 +92,9 @@ def main() -> None:
         "identifications": {"computed": st["identifications_computed"], "reused": st["identifications_reused"]},
         "wall_s": round(wall, 1),
         "target_s": TARGET_S,
-        "within_target": bool(wall <= TARGET_S) if study.name == "paper" else None,
+        # only a paper study computed from scratch is measured against the target
+        "within_target": (bool(wall <= TARGET_S) if study.name == "paper" and not st["identifications_reused"]
+                          else None),
         "worker_s_by_stage": {k: round(v, 1) for k, v in st["task_s"].items()},
         "study_s": round(t1 - t0, 1),
         "write_outputs_s": round(t2 - t1, 1),

@@ -10,10 +10,13 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_runs(path, monkeypatch, request):
+def test_notebook_runs(path, monkeypatch, request, tmp_path):
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel must draw inline figures
-    if path.stem == "sensitivity":  # the quick study, resumed from the README command's cache
-        monkeypatch.setenv("TMFLUTTER_STUDY_DIR", str(request.getfixturevalue("quick_study_dir")[0]))
+    if path.stem == "sensitivity":  # the quick study, resumed from a copy of the README command's cache
+        import shutil
+        copy = tmp_path / "quick_study"
+        shutil.copytree(request.getfixturevalue("quick_study_dir")[0], copy)
+        monkeypatch.setenv("TMFLUTTER_STUDY_DIR", str(copy))
     nb = nbformat.read(path, as_version=4)
     assert all(not cell.get("outputs") for cell in nb.cells if cell.cell_type == "code"), "outputs not stripped"
     NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}).execute()

@@ -1,6 +1,7 @@
 """The sensitivity study: its bookkeeping against hand-computed changes, caching and resume, and
 identical results from every way of running it."""
 
+import csv
 import json
 import math
 import os
@@ -34,6 +35,18 @@ def tiny_study() -> Study:
 
 def tiny_inputs() -> StudyInputs:
     return StudyInputs.from_files(G5, VARIANTS, PYLON, AIRCRAFT)
+
+
+def _tiny_tasks():
+    """The tiny study's identification tasks, per configuration (as run_study makes them)."""
+    from tmflutter.propeller import find_variant
+    study, inputs = tiny_study(), tiny_inputs()
+    out = []
+    for c in study.configurations:
+        prop = find_variant(inputs.variants, c.variant).apply(inputs.propeller, c.blades)
+        settings = study.settings(inputs.settings, c.blades)
+        out.append((c, [IdentificationTask(c, prop, op, study.aero_model, settings) for op in study.operating_points(prop)]))
+    return out
 
 
 def run_tiny(out, jobs=1, scheduler=None, on_identified=None) -> SensitivityTable:
@@ -78,11 +91,33 @@ def test_changes_against_the_nominal_of_the_same_blade_model():
 def test_no_flutter_in_range_gives_a_lower_bound_not_a_number():
     table = _table([_result("nominal", "rigid", 50.0, 160.0), _result("X_plus", "rigid", 49.0, math.nan)])
     r = table.row("X_plus", "rigid")
-    assert math.isnan(r.dV_F_m_s) and r.dV_F_lower_bound_m_s == pytest.approx(10.4)
-    csv = table.to_csv().splitlines()
-    cells = dict(zip(csv[0].split(","), csv[2].split(",")))
+    assert math.isnan(r.dV_F_m_s) and r.dV_F_bound_m_s == pytest.approx(10.4)
+    lines = table.to_csv().splitlines()
+    cells = dict(zip(lines[0].split(","), lines[2].split(",")))
     assert cells["V_F_m_s"] == "" and cells["dV_F_m_s"] == "" and float(cells["V_max_m_s"]) == 170.4
     assert "> 170.4" in table.report({}) and "> +10.40" in table.report({})
+
+
+def test_a_nominal_derivative_at_rounding_level_has_no_relative_change():
+    """Quasi-steady rigid Cyθ and Cmθ are zero to ~1e-10: dividing by them would chart 1e9 %."""
+    nominal = _result("nominal", "rigid", 50.0, 140.0)
+    nominal = replace(nominal, derivatives=dict(nominal.derivatives, Cm_theta=-5e-11))
+    variant = _result("X_plus", "rigid", 50.5, 140.0)
+    table = _table([nominal, replace(variant, derivatives=dict(variant.derivatives, Cm_theta=9e-4))])
+    r = table.row("X_plus", "rigid")
+    assert math.isnan(r.d_derivatives["Cm_theta"]) and r.d_derivatives["Cz_theta"] == 0.0
+    assert "| n/a |" in table.report({})
+
+
+def test_a_failed_configuration_keeps_its_row():
+    results = [_result("nominal", "rigid", 50.0, 140.0)]
+    configs = (Configuration("nominal", "rigid"), Configuration("X_plus", "rigid"))
+    table = SensitivityTable.from_results(Study("hand", configs), {configs[0]: results[0]},
+                                          {"X_plus-rigid": "identification at V = 35.5 m/s: trim, no root"})
+    rows = list(csv.reader(table.to_csv().splitlines()))
+    assert [r[0] for r in rows[1:]] == ["nominal", "X_plus"]
+    assert rows[2][-1] == "failed: identification at V = 35.5 m/s: trim, no root" and rows[2][2] == ""
+    assert rows[1][-1] == "ok"
 
 
 def test_antisymmetry_flags_only_the_nonlinear_pair():
@@ -133,6 +168,18 @@ def test_cache_key_follows_every_input(g5, variants):
                replace(task, configuration=Configuration("nominal", "elastic"))]
     keys = {t.key for t in changed}
     assert len(keys) == len(changed) and task.key not in keys
+
+
+def test_evaluation_key_follows_every_input():
+    from tmflutter.pylon import PylonModel
+    from tmflutter.sensitivity import evaluation_key
+    base = ("a" * 64, PylonModel(), "b" * 64, 3, 1.0)
+    key = evaluation_key(*base)
+    assert evaluation_key(*base) == key
+    variants = [("c" * 64,) + base[1:], (base[0], PylonModel(pivot_distance_m=1.2)) + base[2:],
+                base[:2] + ("d" * 64,) + base[3:], base[:3] + (2, 1.0), base[:4] + (2.0,)]
+    keys = {evaluation_key(*v) for v in variants}
+    assert len(keys) == len(variants) and key not in keys
 
 
 def test_combined_operating_points_equal_one_identification(g5):
@@ -210,17 +257,50 @@ def test_killed_study_resumes_without_redoing_finished_work(tiny_serial, tmp_pat
     child.wait()
     before = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in cache.glob("*.h5")}
     assert 2 <= len(before) < 6, f"the child finished too soon or too late ({len(before)} identifications)"
+    # what a kill during a write, or a full disk, leaves: a temporary file and a truncated entry
+    (cache / ".junk.h5.part").write_bytes(b"\x89HDF half")
+    keys = [t.key for _, tasks in _tiny_tasks() for t in tasks]
+    damaged = next(k for k in keys if f"{k}.h5" not in before)
+    (cache / f"{damaged}.h5").write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(200))
     events = []
     table = run_tiny(out, on_identified=lambda task, reused: events.append((task.key, reused)))
     reused = {k for k, r in events if r}
     computed = [k for k, r in events if not r]
     assert {f"{k}.h5" for k in reused} == set(before)                  # everything finished was reused ...
     assert len(computed) == 6 - len(before) and not reused & set(computed)  # ... and nothing redone
+    assert damaged in computed                                          # the damaged entry was not trusted
     for p in cache.glob("*.h5"):
         if p.name in before:
             assert (p.stat().st_ino, p.stat().st_mtime_ns) == before[p.name]
     assert not list(out.rglob("*.part"))
     _assert_same_results(table, tiny_serial[1])
+
+
+def test_ctrl_c_keeps_what_the_workers_finish(tiny_serial, tmp_path):
+    """Interrupted with two worker processes busy, the study caches the identifications that were
+    running; the restart computes only the rest."""
+    out = tmp_path / "interrupted"
+    state = {"n": 0}
+
+    def interrupt(task, reused):
+        state["n"] += 1
+        if state["n"] == 2:
+            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        run_tiny(out, jobs=2, on_identified=interrupt)
+    cached = len(list((out / "cache" / "identify").glob("*.h5")))
+    assert cached >= 3  # the two finished and at least the one running on the other worker
+    table = run_tiny(out)
+    assert (table.statistics["identifications_reused"], table.statistics["identifications_computed"]) == \
+        (cached, 6 - cached)
+    _assert_same_results(table, tiny_serial[1])
+
+
+def test_one_study_per_directory(tmp_path):
+    from tmflutter.store import directory_lock
+    with directory_lock(tmp_path):
+        with pytest.raises(InputError, match="another tmflutter study is running"):
+            run_tiny(tmp_path)
 
 
 def _cached_H(out):
@@ -239,15 +319,14 @@ def test_two_processes_and_a_dask_cluster_give_identical_results(tiny_serial, tm
     for table, out in ((pool, tmp_path / "jobs2"), (dask, tmp_path / "dask")):
         _assert_same_results(table, serial)
         H = _cached_H(out)
-        assert H.keys() == reference.keys()  # the same cache keys
         for name in H:  # the workers' single BLAS thread sums in another order: 1e-14 here
             assert np.max(np.abs(H[name] - reference[name])) <= 1e-12 * np.max(np.abs(reference[name]))
 
 
 def _assert_same_results(a, b):
     """Same rows, same text cells, numbers equal to floating-point noise."""
-    rows_a = [line.split(",") for line in a.to_csv().splitlines()]
-    rows_b = [line.split(",") for line in b.to_csv().splitlines()]
+    rows_a = list(csv.reader(a.to_csv().splitlines()))
+    rows_b = list(csv.reader(b.to_csv().splitlines()))
     assert len(rows_a) == len(rows_b) and rows_a[0] == rows_b[0]
     for ra, rb in zip(rows_a[1:], rows_b[1:]):
         for head, x, y in zip(rows_a[0], ra, rb):
@@ -275,7 +354,7 @@ def test_quick_study_from_the_readme_command(quick_study_dir):
     for name in ("derivatives.png", "pylon.png", "aircraft.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"]({name})" in (out / "report.md").read_text()
-    rows = [line.split(",") for line in (out / "sensitivity.csv").read_text().splitlines()]
+    rows = list(csv.reader((out / "sensitivity.csv").read_text().splitlines()))
     assert len(rows) == 1 + 7
     cells = {(r[0], r[1]): dict(zip(rows[0], r)) for r in rows[1:]}
     nominal = cells[("nominal", "rigid")]

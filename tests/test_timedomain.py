@@ -166,7 +166,7 @@ def test_pylon_lighter_than_its_rotor_is_refused(g5):
 
 @pytest.mark.parametrize("kwargs, message", [({"initial_pitch_rad": 0.1}, "must be small"),
                                              ({"timestep_s": 2e-4}, "at most 1e-4"),
-                                             ({"settle_s": 3.0}, "settle_s")])
+                                             ({"settle_s": 3.0}, "more than twice the settling time")])
 def test_bad_transient_settings(kwargs, message):
     with pytest.raises(InputError, match=message):
         TransientSettings(**kwargs)

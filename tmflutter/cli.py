@@ -303,6 +303,8 @@ def cmd_sensitivity(args) -> int:
     from .identify import LINEARITY_LIMIT
     from .sensitivity import Study, StudyInputs, run_study, write_outputs
     from .store import ensure_directory
+    if args.scheduler and args.jobs != 1:
+        raise InputError("--jobs sets local processes; with --scheduler the cluster's workers run the tasks")
     pylon_path = args.pylon_model or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
     inputs = StudyInputs.from_files(args.propeller, args.variants, pylon_path, args.aircraft_model)
     prop = inputs.propeller
@@ -322,8 +324,12 @@ def cmd_sensitivity(args) -> int:
          f"{st['wall_s']:.1f} s ({st['workers']})")
     for r in table.rows:
         res = r.result
+        if math.isfinite(res.V_F_m_s):
+            flutter = f"V_F {res.V_F_m_s:8.2f} m/s ({r.dV_F_m_s:+7.2f} m/s)"
+        else:
+            flutter = f"V_F > {res.V_max_m_s:.1f} m/s (no flutter in range)"
         _err(f"  {res.variant:16s} {res.blades:8s} ω_stab {res.omega_stab_rad_s:8.4f} rad/s "
-             f"({100 * r.d_omega_stab:+7.3f} %)   V_F {res.V_F_m_s:8.2f} m/s ({r.dV_F_m_s:+7.2f} m/s)")
+             f"({100 * r.d_omega_stab:+7.3f} %)   {flutter}")
     _err(f"wrote {', '.join(str(p) for p in paths)}")
     if args.json:
         print(json.dumps(table.to_dict()))
@@ -341,6 +347,7 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_timedomain(args) -> int:
+    from .units import rad_s_to_rpm
     from .flutter import finite_or_none
     from .identify import identify
     from .pylon import PylonModel, pylon_modes
@@ -356,6 +363,8 @@ def cmd_timedomain(args) -> int:
             raise InputError("--sweep needs 0 < F_MIN < F_MAX ≤ 1000 Hz and an integer 2 ≤ N ≤ 200 points")
     if args.plot:
         _check_plot_path(args.plot)
+    if args.airspeed and len(args.airspeed) > 1:
+        raise InputError("timedomain runs one operating point: give one --airspeed")
     prop, settings, ops = _load_configuration(args)
     op = ops[0]
     pylon_path = args.model or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
@@ -365,9 +374,14 @@ def cmd_timedomain(args) -> int:
         tm = read_transfer_matrix(args.transfer_matrix)
         wanted = (prop.name, prop.variant, args.blades, args.aero)
         found = (tm.propeller, tm.variant, tm.blades, tm.aero_model)
-        if found != wanted or not math.isclose(tm.airspeed_m_s[0], op.airspeed_m_s, rel_tol=1e-9):
-            raise InputError(f"{args.transfer_matrix} holds {'/'.join(found)} at {tm.airspeed_m_s[0]:.4g} m/s, not "
-                             f"{'/'.join(wanted)} at {op.airspeed_m_s:.4g} m/s")
+        point = (tm.airspeed_m_s[0], tm.rotor_speed_rad_s[0], tm.density_kg_m3[0])
+        same_point = all(math.isclose(a, b, rel_tol=1e-9)
+                         for a, b in zip(point, (op.airspeed_m_s, op.rotor_speed_rad_s, op.density_kg_m3)))
+        if found != wanted or not same_point:
+            raise InputError(f"{args.transfer_matrix} holds {'/'.join(found)} at {point[0]:.4g} m/s, "
+                             f"{rad_s_to_rpm(point[1]):.5g} rpm, {point[2]:.4g} kg/m^3, not {'/'.join(wanted)} at "
+                             f"{op.airspeed_m_s:.4g} m/s, {rad_s_to_rpm(op.rotor_speed_rad_s):.5g} rpm, "
+                             f"{op.density_kg_m3:.4g} kg/m^3")
     else:
         _err(f"identifying H of {prop.name} / {prop.variant} / {args.blades} / {args.aero} at {op.airspeed_m_s:g} m/s "
              "for the TM prediction")

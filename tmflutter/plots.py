@@ -218,8 +218,14 @@ def _grouped_bars(ax, table, value, ylabel: str, bound=None):
             if bound is not None and not np.isfinite(heights[i]):
                 bounds[i] = bound(row)
         xs = x + (k - 0.5) * width
-        if np.any(np.isfinite(heights)):
-            ax.bar(xs, np.nan_to_num(heights), width, color=_BLADE_COLOURS[blades], label=blades)
+        ok = np.isfinite(heights)
+        if np.any(ok):
+            ax.bar(xs[ok], heights[ok], width, color=_BLADE_COLOURS[blades], label=blades)
+        for i in np.flatnonzero(~ok & ~np.isfinite(bounds)):
+            if any(r.result.variant == names[i] and r.result.blades == blades for r in table.rows) or \
+                    f"{names[i]}-{blades}" in table.failures:
+                ax.annotate("n/a", (xs[i], 0.0), ha="center", va="bottom", fontsize=6, color=_BLADE_COLOURS[blades],
+                            rotation=90)
         if np.any(np.isfinite(bounds)):
             ok = np.isfinite(bounds)
             ax.bar(xs[ok], bounds[ok], width, facecolor="none", edgecolor=_BLADE_COLOURS[blades], hatch="///",
@@ -260,7 +266,7 @@ def plot_sensitivity_bars(table, which: str, ax=None):
         ax.set_title(f"Simplified pylon model: change of the stability vertex — study {table.study.name}")
     else:
         _grouped_bars(ax, table, lambda r: r.dV_F_m_s, "$\\Delta V_F$ [m/s]  (< 0: less stable)",
-                      bound=lambda r: r.dV_F_lower_bound_m_s)
+                      bound=lambda r: r.dV_F_bound_m_s)
         ax.set_title(f"Generic twin turboprop: change of the flutter speed — study {table.study.name}")
     ax.legend(fontsize=8)
     return ax

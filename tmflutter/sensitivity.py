@@ -44,13 +44,16 @@ QUICK_SETTINGS = {"rigid": {"record_s": 0.5, "df_hz": 0.5}}
 # and the larger |Δ| exceeds the quantity's noise floor.
 ANTISYMMETRY_LIMIT = 0.3
 NOISE_FLOOR = {"d_omega_stab": 2e-3, "dV_F_m_s": 0.5, "derivative": 5e-3}
+# A nominal derivative below this share of the largest of the eight is zero to rounding (the rigid
+# blade's quasi-steady Cyθ and Cmθ, ~1e-10): its relative change is not a number.
+DERIVATIVE_FLOOR = 1e-6
 
 
 # The modules whose code an identification's / an evaluation's result depends on: their source
 # is part of the cache keys, so a changed formula is never answered from a stale cache.
 IDENTIFICATION_MODULES = ("aero", "beam", "derivatives", "identify", "kernels", "mjmodel", "propeller", "simulate",
                           "trim", "units")
-EVALUATION_MODULES = IDENTIFICATION_MODULES + ("aircraft", "dlm", "fem", "flutter", "pylon")
+EVALUATION_MODULES = IDENTIFICATION_MODULES + ("aircraft", "dlm", "fem", "flutter", "pylon", "sensitivity", "store")
 
 
 @lru_cache(maxsize=4)
@@ -181,12 +184,13 @@ class IdentificationTask:
         return 10.0 if self.configuration.blades == "elastic" else 1.0
 
 
-def run_identification(task: IdentificationTask) -> tuple[TransferMatrix, float]:
+def run_identification(task: IdentificationTask) -> tuple[TransferMatrix, float, str]:
     """The worker's job: trim and identify one operating point (no inner parallelism); returns
-    the transfer matrix and the time it took [s]."""
+    the transfer matrix, the time it took [s] and the fingerprint of the worker's code (a cluster
+    may run another version than the one that computed the cache key)."""
     t0 = time.perf_counter()
     tm = identify(task.prop, [task.op], task.configuration.blades, task.aero_model, task.settings, jobs=1)
-    return tm, time.perf_counter() - t0
+    return tm, time.perf_counter() - t0, code_fingerprint(IDENTIFICATION_MODULES)
 
 
 @dataclass(frozen=True)
@@ -237,17 +241,22 @@ class ConfigurationResult:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "ConfigurationResult":
-        d = dict(d)
-        for k in ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz"):
-            d[k] = math.nan if d[k] is None else float(d[k])
-        return cls(**d)
+    def from_dict(cls, d: dict) -> "ConfigurationResult | None":
+        """The result from its JSON form, or None if the form is not this version's."""
+        try:
+            d = dict(d)
+            for k in ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz"):
+                d[k] = math.nan if d[k] is None else float(d[k])
+            return cls(**d)
+        except (TypeError, KeyError, ValueError):
+            return None
 
 
 def evaluate_configuration(tm: TransferMatrix, pylon_model, aircraft_model, reference_index: int,
-                           speed_step_m_s: float) -> tuple[ConfigurationResult, dict]:
+                           speed_step_m_s: float) -> tuple[ConfigurationResult, dict, str]:
     """Derivatives and pylon vertex at the reference operating point, aircraft flutter over the
-    identified airspeed range; returns the result and the time of each stage [s]."""
+    identified airspeed range; returns the result, the time of each stage [s] and the fingerprint
+    of the worker's code."""
     from .aircraft import aircraft_flutter
     from .pylon import find_f_stab
     from .units import DEG_TO_RAD
@@ -270,7 +279,7 @@ def evaluate_configuration(tm: TransferMatrix, pylon_model, aircraft_model, refe
         V_max_m_s=float(speeds[-1]), derivatives={n: float(d.values[n][reference_index]) for n in PITCH_DERIVATIVES},
         collective_deg=float(tm.collective_rad[reference_index] / DEG_TO_RAD),
         linearity_error=float(np.max(tm.linearity_error)), isotropy_error=float(np.max(tm.isotropy_error)),
-        inputs_sha256=tm.inputs_sha256), times
+        inputs_sha256=tm.inputs_sha256), times, code_fingerprint(EVALUATION_MODULES)
 
 
 def evaluation_key(tm_digest: str, pylon_model, aircraft_digest: str, reference_index: int,
@@ -289,7 +298,8 @@ class SensitivityRow:
     d_omega_stab: float
     dV_F_m_s: float
     d_derivatives: dict
-    dV_F_lower_bound_m_s: float = math.nan  # no flutter in the sweep: ΔV_F exceeds this [m/s]
+    # no flutter in the sweep: ΔV_F exceeds this [m/s]; the nominal without flutter: ΔV_F is below it
+    dV_F_bound_m_s: float = math.nan
 
     @property
     def configuration(self) -> Configuration:
@@ -337,9 +347,14 @@ class SensitivityTable:
             dw = relative_change(res.omega_stab_rad_s, ref.omega_stab_rad_s)
             dv = res.V_F_m_s - ref.V_F_m_s if math.isfinite(res.V_F_m_s) and math.isfinite(ref.V_F_m_s) else math.nan
             bound = res.V_max_m_s - ref.V_F_m_s if not math.isfinite(res.V_F_m_s) else math.nan
-            dd = {n: relative_change(res.derivatives[n], ref.derivatives[n]) for n in PITCH_DERIVATIVES}
+            if math.isfinite(res.V_F_m_s) and not math.isfinite(ref.V_F_m_s):
+                bound = res.V_F_m_s - ref.V_max_m_s  # the nominal has none in range: ΔV_F is below this
+            floor = DERIVATIVE_FLOOR * max(abs(v) for v in ref.derivatives.values())
+            dd = {n: relative_change(res.derivatives[n], ref.derivatives[n]) if abs(ref.derivatives[n]) > floor
+                  else math.nan for n in PITCH_DERIVATIVES}
             rows.append(SensitivityRow(res, dw, dv, dd, bound))
-        return cls(study, tuple(rows), dict(failures), dict(statistics or {}))
+        ordered = {c.name: failures[c.name] for c in study.configurations if c.name in failures}
+        return cls(study, tuple(rows), ordered, dict(statistics or {}))
 
     def row(self, variant: str, blades: str) -> SensitivityRow:
         for r in self.rows:
@@ -382,33 +397,45 @@ class SensitivityTable:
     CSV_COLUMNS = (("variant", "blades", "omega_stab_rad_s", "d_omega_stab", "V_F_m_s", "dV_F_m_s")
                    + PITCH_DERIVATIVES + tuple(f"d_{n}" for n in PITCH_DERIVATIVES)
                    + ("critical_whirl", "flutter_frequency_hz", "flutter_mode", "V_max_m_s", "collective_deg",
-                      "linearity_error", "isotropy_error"))
+                      "linearity_error", "isotropy_error", "status"))
 
     def to_csv(self) -> str:
-        """SPEC §8 columns (then the critical modes and the self-checks); empty cells where a value
-        does not exist (no vertex; no flutter up to ``V_max_m_s``)."""
+        """SPEC §8 columns (then the critical modes, the self-checks and a status), one row per
+        configuration in study order; empty cells where a value does not exist (no vertex; no
+        flutter up to ``V_max_m_s``; a failed configuration, whose status says why)."""
+        import csv
+        import io
+
         def cell(x):
             if x is None:
                 return ""
             if isinstance(x, float):
                 return "" if not math.isfinite(x) else repr(x)
             return str(x)
-        lines = [",".join(self.CSV_COLUMNS)]
-        for r in self.rows:
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(self.CSV_COLUMNS)
+        by_config = {r.configuration: r for r in self.rows}
+        for config in self.study.configurations:
+            r = by_config.get(config)
+            if r is None:
+                why = self.failures.get(config.name, "no result")
+                writer.writerow([config.variant, config.blades] + [""] * (len(self.CSV_COLUMNS) - 3) + [f"failed: {why}"])
+                continue
             res = r.result
             values = [res.variant, res.blades, res.omega_stab_rad_s, r.d_omega_stab, res.V_F_m_s, r.dV_F_m_s]
             values += [res.derivatives[n] for n in PITCH_DERIVATIVES]
             values += [r.d_derivatives[n] for n in PITCH_DERIVATIVES]
             values += [res.critical_whirl, res.flutter_frequency_hz, res.flutter_mode, res.V_max_m_s, res.collective_deg,
-                       res.linearity_error, res.isotropy_error]
-            lines.append(",".join(cell(v) for v in values))
-        return "\n".join(lines) + "\n"
+                       res.linearity_error, res.isotropy_error, "ok"]
+            writer.writerow([cell(v) for v in values])
+        return buffer.getvalue()
 
     def to_dict(self) -> dict:
         return {"study": self.study.name, "aero_model": self.study.aero_model,
                 "airspeed_factors": list(self.study.airspeed_factors),
                 "rows": [dict(r.result.to_dict(), d_omega_stab=_finite(r.d_omega_stab), dV_F_m_s=_finite(r.dV_F_m_s),
-                              dV_F_lower_bound_m_s=_finite(r.dV_F_lower_bound_m_s),
+                              dV_F_bound_m_s=_finite(r.dV_F_bound_m_s),
                               d_derivatives={k: _finite(v) for k, v in r.d_derivatives.items()}) for r in self.rows],
                 "failures": self.failures, "statistics": self.statistics,
                 "antisymmetry_flags": [asdict(f) for f in self.antisymmetry_flags()]}
@@ -448,8 +475,10 @@ def _report(table: SensitivityTable, ctx: dict) -> str:
         lines += [f"Coarse identification settings for {blades} blades: "
                   f"{', '.join(f'{k} = {v:g}' for k, v in overrides.items())}.", ""]
     lines += ["Δω_stab = (ω_stab − ω_stab,nominal)/ω_stab,nominal, positive = less stable; ΔV_F = V_F − V_F,nominal, "
-              "negative = less stable; derivative changes (C − C_nominal)/C_nominal (positive: larger magnitude, same "
-              "sign), each against the nominal blade of the same blade model.", ""]
+              "negative = less stable; derivative changes (C − C_nominal)/C_nominal (positive: the derivative grew in "
+              "its nominal sign's direction; below −100 % it changed sign; n/a: the nominal is zero to rounding), each "
+              "against the nominal blade of the same blade model. `sensitivity.csv` holds the same changes as "
+              "fractions.", ""]
     for blades in BLADE_MODELS:
         try:
             ref = table.row("nominal", blades).result
@@ -459,8 +488,9 @@ def _report(table: SensitivityTable, ctx: dict) -> str:
                    if math.isfinite(ref.V_F_m_s) else f"no flutter up to {ref.V_max_m_s:.1f} m/s (no ΔV_F)")
         lines.append(f"- nominal {blades}: ω_stab = {_fmt(ref.omega_stab_rad_s, '.4f')} rad/s "
                      f"({ref.critical_whirl or '—'} whirl), {flutter}")
-    lines += ["", "V_F “> V” means no flutter up to the highest identified airspeed V (ΔV_F then gives the lower bound; "
-              "hatched bars in the chart).", "", "![Δω_stab](pylon.png)", "", "![ΔV_F](aircraft.png)", "", "![derivatives](derivatives.png)", ""]
+    lines += ["", "V_F “> V” means no flutter up to the highest identified airspeed V (ΔV_F then gives a lower bound, "
+              "a hatched bar in the chart; “< Δ” an upper bound where the nominal has no flutter in range). "
+              "Missing bars are marked n/a.", "", "![Δω_stab](pylon.png)", "", "![ΔV_F](aircraft.png)", "", "![derivatives](derivatives.png)", ""]
     lines += ["## Results", "",
               "| variant | blades | ω_stab [rad/s] | Δω_stab [%] | V_F [m/s] | ΔV_F [m/s] | "
               + " | ".join(f"Δ{n} [%]" for n in CHART_DERIVATIVES) + " |",
@@ -470,10 +500,13 @@ def _report(table: SensitivityTable, ctx: dict) -> str:
         v_f, dv_f = _fmt(res.V_F_m_s, '.2f'), _fmt(r.dV_F_m_s, '+.2f')
         if not math.isfinite(res.V_F_m_s):
             v_f = f"> {res.V_max_m_s:.1f}"
-            dv_f = f"> {r.dV_F_lower_bound_m_s:+.2f}" if math.isfinite(r.dV_F_lower_bound_m_s) else "—"
+            dv_f = f"> {r.dV_F_bound_m_s:+.2f}" if math.isfinite(r.dV_F_bound_m_s) else "—"
+        elif math.isfinite(r.dV_F_bound_m_s):  # the nominal has no flutter in range
+            dv_f = f"< {r.dV_F_bound_m_s:+.2f}"
         lines.append(f"| {res.variant} | {res.blades} | {_fmt(res.omega_stab_rad_s, '.4f')} | "
                      f"{_fmt(r.d_omega_stab, '+.3f', 100)} | {v_f} | {dv_f} | "
-                     + " | ".join(_fmt(r.d_derivatives[n], "+.2f", 100) for n in CHART_DERIVATIVES) + " |")
+                     + " | ".join(_fmt(r.d_derivatives[n], "+.2f", 100) if math.isfinite(r.d_derivatives[n])
+                                  else "n/a" for n in CHART_DERIVATIVES) + " |")
     lines += ["", "## Linearity of the ± pairs", ""]
     flags = table.antisymmetry_flags()
     if flags:
@@ -530,6 +563,13 @@ class _SerialRunner:
             fut.set_exception(exc)
         return {fut}, set(pending) - {fut}
 
+    def cancel(self, fut) -> bool:
+        self.queue.pop(fut, None)
+        return True
+
+    def salvage(self, pending: dict):
+        return []  # nothing runs in the background
+
     def close(self):
         self.queue.clear()
 
@@ -549,6 +589,20 @@ class _ProcessRunner:
         done, rest = wait(pending, return_when=FIRST_COMPLETED)
         return done, rest
 
+    def cancel(self, fut) -> bool:
+        return fut.cancel()
+
+    def salvage(self, pending: dict):
+        """Cancel the tasks not started, wait for the running ones (the workers ignore Ctrl-C; a
+        second Ctrl-C abandons them) and return the finished (future, task) pairs."""
+        running = [f for f in pending if not f.cancel()]
+        if running:
+            import sys
+            print(f"tmflutter: stopping — finishing {len(running)} running task(s) to keep their results "
+                  "(Ctrl-C again to abandon them)", file=sys.stderr)
+            wait(running)
+        return [(f, pending[f]) for f in running if f.done() and not f.cancelled()]
+
     def close(self):
         self.pool.shutdown(cancel_futures=True)
 
@@ -563,8 +617,13 @@ class _DaskRunner:
             self.client = Client(address, timeout=10)
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
-        n = len(self.client.scheduler_info().get("workers", {}))
-        self.description = f"Dask cluster at {address}, {n} workers"
+        workers = self.client.scheduler_info().get("workers", {})
+        self.description = f"Dask cluster at {address}, {len(workers)} workers"
+        self.client.run(_single_blas_thread)  # the workers fill the cores already
+        if any(w.get("nthreads", 1) > 1 for w in workers.values()):
+            import sys
+            print("tmflutter: warning: Dask workers with several threads run these tasks one at a time (the "
+                  "simulation kernels hold the GIL): start the workers with --nthreads 1", file=sys.stderr)
 
     def submit(self, fn, *args):
         return self.client.submit(fn, *args, pure=False)
@@ -574,8 +633,23 @@ class _DaskRunner:
         done, rest = dask_wait(list(pending), return_when="FIRST_COMPLETED")
         return set(done), set(rest)
 
+    def cancel(self, fut) -> bool:
+        fut.cancel()
+        return True
+
+    def salvage(self, pending: dict):
+        """Keep the tasks already finished on the cluster; cancel the rest."""
+        done = [(f, pending[f]) for f in pending if f.status == "finished"]
+        self.client.cancel([f for f in pending if f.status != "finished"])
+        return done
+
     def close(self):
         self.client.close()
+
+
+def _single_blas_thread():
+    from threadpoolctl import threadpool_limits
+    threadpool_limits(1)
 
 
 def _runner(jobs: int, scheduler: str | None):
@@ -661,11 +735,16 @@ def run_study(study: Study, inputs: StudyInputs, out_dir: str | Path, jobs: int 
     on_identified : callable, optional
         ``on_identified(task, reused)`` after each identification is in the cache.
     """
-    from .store import ensure_directory, read_cached_result, read_cached_transfer_matrix, remove_partial_files, \
-        write_json, write_transfer_matrix
+    from .store import directory_lock, ensure_directory
     if jobs < 1:
         raise InputError("--jobs must be at least 1")
-    out = Path(out_dir)
+    with directory_lock(ensure_directory(out_dir)):
+        return _run_study(study, inputs, Path(out_dir), jobs, scheduler, progress, on_identified)
+
+
+def _run_study(study, inputs, out, jobs, scheduler, progress, on_identified) -> SensitivityTable:
+    from .store import ensure_directory, read_cached_result, read_cached_transfer_matrix, remove_partial_files, \
+        write_json, write_transfer_matrix
     cache_tm = ensure_directory(out / "cache" / "identify")
     cache_ev = ensure_directory(out / "cache" / "evaluate")
     tm_dir = ensure_directory(out / "transfer_matrices")
@@ -721,8 +800,9 @@ def run_study(study: Study, inputs: StudyInputs, out_dir: str | Path, jobs: int 
         key = evaluation_key(tm.inputs_sha256, pylon_model, aircraft_digest, study.reference_index,
                              study.speed_step_m_s)
         cached = read_cached_result(cache_ev / f"{key}.json", key)
-        if cached is not None:
-            results[config] = ConfigurationResult.from_dict(cached)
+        reused = ConfigurationResult.from_dict(cached) if cached is not None else None
+        if reused is not None:
+            results[config] = reused
             stats["evaluations_reused"] += 1
             bar.update()
             return
@@ -730,8 +810,62 @@ def run_study(study: Study, inputs: StudyInputs, out_dir: str | Path, jobs: int 
                             study.speed_step_m_s)
         pending[fut] = ("evaluate", config, key)
 
+    expected_code = {"identify": code_fingerprint(IDENTIFICATION_MODULES), "evaluate": code_fingerprint(EVALUATION_MODULES)}
+    remaining = {config: sum(1 for t in tasks if t.key not in identified) for config, (_, tasks) in configs.items()}
+
+    def keep(kind, item, key, value):
+        """Put a finished task's result into the cache (and the study's tallies)."""
+        if value[-1] != expected_code[kind]:
+            raise InputError(f"a worker ran other tmflutter code than this process ({runner.description}): its "
+                             "results would be cached under this code's keys — install the same version everywhere")
+        if kind == "identify":
+            tm, seconds, _ = value
+            stats["task_s"][f"identify_{item.configuration.blades}"] += seconds
+            write_transfer_matrix(cache_tm / f"{item.key}.h5", tm)
+            identified[item.key] = tm
+            stats["identifications_computed"] += 1
+            if on_identified:
+                on_identified(item, False)
+        else:
+            res, times, _ = value
+            for stage, seconds in times.items():
+                stats["task_s"][stage] += seconds
+            write_json(cache_ev / f"{key}.json", {"key": key, "result": res.to_dict()})
+            results[item] = res
+            stats["evaluations_computed"] += 1
+
+    def cancel_configuration(config):
+        """A configuration failed: its identifications not yet started are not needed."""
+        for f, (kind, item, _) in list(pending.items()):
+            if kind == "identify" and item.configuration == config and runner.cancel(f):
+                del pending[f]
+                remaining[config] -= 1
+                bar.update()
+
+    def finish(fut):
+        kind, item, key = pending.pop(fut)
+        exc = fut.exception()
+        if exc is not None and not isinstance(exc, TmflutterError):
+            raise exc
+        if kind == "identify":
+            config = item.configuration
+            if exc is not None:
+                failures.setdefault(config.name, f"identification at V = {item.op.airspeed_m_s:.4g} m/s: {exc}")
+                cancel_configuration(config)
+            else:
+                keep(kind, item, key, fut.result())
+            bar.update()
+            remaining[config] -= 1
+            if remaining[config] == 0:
+                configuration_done(config)
+        else:
+            if exc is not None:
+                failures[item.name] = f"evaluation: {exc}"
+            else:
+                keep(kind, item, key, fut.result())
+            bar.update()
+
     try:
-        remaining = {config: sum(1 for t in tasks if t.key not in identified) for config, (_, tasks) in configs.items()}
         for config, n in remaining.items():
             if n == 0:
                 configuration_done(config)
@@ -740,39 +874,13 @@ def run_study(study: Study, inputs: StudyInputs, out_dir: str | Path, jobs: int 
         while pending:
             done, _ = runner.wait_first(set(pending))
             for fut in done:
-                kind, item, key = pending.pop(fut)
-                exc = fut.exception()
-                if kind == "identify":
-                    config = item.configuration
-                    if exc is not None:
-                        if not isinstance(exc, TmflutterError):
-                            raise exc
-                        failures.setdefault(config.name, f"identification at V = {item.op.airspeed_m_s:.4g} m/s: {exc}")
-                    else:
-                        tm, seconds = fut.result()
-                        stats["task_s"][f"identify_{config.blades}"] += seconds
-                        write_transfer_matrix(cache_tm / f"{item.key}.h5", tm)
-                        identified[item.key] = tm
-                        stats["identifications_computed"] += 1
-                        if on_identified:
-                            on_identified(item, False)
-                    bar.update()
-                    remaining[config] -= 1
-                    if remaining[config] == 0:
-                        configuration_done(config)
-                else:
-                    if exc is not None:
-                        if not isinstance(exc, TmflutterError):
-                            raise exc
-                        failures[item.name] = f"evaluation: {exc}"
-                    else:
-                        res, times = fut.result()
-                        for stage, seconds in times.items():
-                            stats["task_s"][stage] += seconds
-                        write_json(cache_ev / f"{key}.json", {"key": key, "result": res.to_dict()})
-                        results[item] = res
-                        stats["evaluations_computed"] += 1
-                    bar.update()
+                finish(fut)
+    except BaseException:
+        # stopping (Ctrl-C, an error): keep what the workers have finished or are finishing
+        for fut, (kind, item, key) in runner.salvage(pending):
+            if fut.exception() is None:
+                keep(kind, item, key, fut.result())
+        raise
     finally:
         bar.close()
         runner.close()

@@ -276,3 +276,28 @@ def file_sha256(path: str | Path) -> str:
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
     return h.hexdigest()
+
+
+@contextmanager
+def directory_lock(folder: str | Path):
+    """Hold an exclusive lock on ``folder`` (a ``.tmflutter.lock`` file in it) for one study at a
+    time; refuse at once if another process holds it."""
+    try:
+        import fcntl
+    except ImportError:  # no advisory locks on this platform: go without
+        yield
+        return
+    path = Path(folder) / ".tmflutter.lock"
+    try:
+        handle = open(path, "a")
+    except OSError as exc:
+        raise InputError(f"cannot lock {folder}: {exc.strerror or exc}") from None
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise InputError(f"another tmflutter study is running in {folder}: wait for it or use another "
+                             "directory") from None
+        yield
+    finally:
+        handle.close()

@@ -21,7 +21,7 @@ from . import aero
 from .errors import InputError
 from .identify import rotor_mass_properties
 from .kernels import run_free_loop
-from .mjmodel import CARRIER_JOINTS, CompiledModel, build_model, describe_model
+from .mjmodel import CARRIER_JOINTS, build_model, describe_model
 from .modal import ModalFit, matrix_pencil, oscillatory_modes
 from .propeller import IdentificationSettings, OperatingPoint, Propeller
 from .pylon import PylonModel, whirl_direction
@@ -71,7 +71,8 @@ class TransientSettings:
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"time-domain {name} must be positive and finite, got {value}")
         if not 0.0 <= self.settle_s < 0.5 * self.duration_s:
-            raise InputError("time-domain settle_s must lie in [0, duration_s/2)")
+            raise InputError(f"the time-domain run must last more than twice the settling time {self.settle_s:g} s "
+                             f"(duration {self.duration_s:g} s)")
         if self.cutoff_hz >= 0.5 * self.sample_hz:
             raise InputError("time-domain cutoff_hz must stay below half the sample rate")
         if self.initial_pitch_rad > 0.02:
@@ -89,7 +90,6 @@ class MountedModel:
     """The propeller on the pylon's pitch and yaw springs, compiled, with its indices."""
 
     model: mujoco.MjModel
-    propeller: CompiledModel
     sections: aero.SectionTable
     mount_qpos: np.ndarray
     mount_dof: np.ndarray
@@ -140,7 +140,7 @@ def build_mounted_model(prop: Propeller, collective_rad: float, blades: str, set
     hinges = [model.joint(j).name for j in range(model.njnt) if model.joint(j).name.startswith("blade")]
     spin = jid("spin")
     return MountedModel(
-        model=model, propeller=build_model(prop, collective_rad, blades, settings), sections=sections,
+        model=model, sections=sections,
         mount_qpos=np.array([model.jnt_qposadr[jid(n)] for n in MOUNT_JOINTS], dtype=np.int64),
         mount_dof=np.array([model.jnt_dofadr[jid(n)] for n in MOUNT_JOINTS], dtype=np.int64),
         spin_qpos=int(model.jnt_qposadr[spin]), spin_dof=int(model.jnt_dofadr[spin]),
