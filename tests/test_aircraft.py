@@ -86,13 +86,31 @@ def test_zero_transfer_matrix_leaves_the_bare_aircraft(model, g5_speeds):
 
 def test_g5_makes_the_aircraft_whirl(model, g5_speeds):
     """The mount stiffness is chosen so that G5 flutters between 110 and 160 m/s in an engine whirl
-    mode (measured: 142.7 m/s, 4.02 Hz, antisymmetric engine pitch, backward whirl on both hubs)."""
+    mode (measured: 142.7 m/s, 4.02 Hz, symmetric engine pitch, backward whirl on both hubs)."""
     result = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
     assert 110.0 <= result.V_F_m_s <= 160.0
     assert "engine" in result.critical_label
     assert result.critical_whirl == ("backward", "backward")
     bare = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0))
     assert math.isnan(bare.V_F_m_s)  # the propellers make the instability
+
+
+def test_close_modes_keep_their_own_roots(model, g5_speeds):
+    """The two engine pitch modes are 0.1 Hz apart in vacuo and shift by 0.2 Hz at the first
+    airspeed: picking each one's nearest root there put both on one root (and lost the other mode)
+    until the sweep reached its first speed by continuation from the structure alone.  Checked
+    by the mode shapes: the symmetric mode pitches both hubs in phase, the antisymmetric one in
+    antiphase, and the flutter root is the symmetric one."""
+    result = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
+    sweep = result.sweep
+    shared = sweep.shared_roots()
+    assert not [pair for pair in shared if pair[2] < 20.0], shared  # none in the whirl range
+    i = int(np.argmin(np.abs(sweep.airspeed_m_s - result.V_F_m_s)))
+    for label, sign in (("sym engine pitch 1", 1.0), ("antisym engine pitch 1", -1.0)):
+        j = sweep.labels.index(label)
+        theta = np.einsum("hdn,n->hd", model.hub_shapes, sweep.vectors[i, :, j])[:, 4]  # pitch at hubR, hubL
+        assert (theta[1] / theta[0]).real * sign > 0.5
+    assert result.critical_label == "sym engine pitch 1"
 
 
 def test_airspeeds_outside_the_identified_range_are_refused(model, g5_speeds):

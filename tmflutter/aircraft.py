@@ -497,7 +497,7 @@ def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatri
         return AerodynamicLoads(surfaces, density_kg_m3, V, coupling.loads(V) if coupling else None)
 
     sweep = pk_sweep(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic],
-                     labels=[lab for lab, e in zip(model.labels, elastic) if e])
+                     labels=[lab for lab, e in zip(model.labels, elastic) if e], C_start=D)
     V_F, f_F, j = sweep.flutter_point()
     whirl = ()
     if j is not None:

@@ -278,6 +278,9 @@ def cmd_aircraft(args) -> int:
     else:
         raise InputError("--no-propeller needs --speeds START:STOP:STEP")
     result = aircraft_flutter(model, speeds, tm, allow_extrapolation=args.allow_extrapolation)
+    for a, b, f_hz in result.sweep.shared_roots():
+        _err(f"tmflutter: warning: modes '{a}' and '{b}' share one root at {f_hz:.4g} Hz in the sweep (the "
+             "tracking lost one of them: its own root is not analysed)")
     clamped = int(result.sweep.clamped.sum())
     if clamped:
         _err(f"tmflutter: warning: {clamped} evaluations above the highest tabulated reduced frequency "

@@ -160,12 +160,12 @@ def _null_vector(A: np.ndarray) -> np.ndarray:
         return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
     n = A.shape[-1]
     rhs = np.broadcast_to(np.linspace(1.0, 2.0, n).astype(complex), A.shape[:-1])[..., None]
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"):  # an exactly singular A (an exact root) falls to the SVD below
         try:
             v = np.linalg.solve(A, rhs)[..., 0]
         except np.linalg.LinAlgError:
             v = np.full(A.shape[:-1], np.nan, complex)
-    v = v / np.linalg.norm(v, axis=-1, keepdims=True)
+        v = v / np.linalg.norm(v, axis=-1, keepdims=True)
     bad = ~np.all(np.isfinite(v), axis=-1)
     if np.any(bad):
         v[bad] = np.linalg.svd(A[bad])[2][..., -1, :].conj()
@@ -356,6 +356,20 @@ class FlutterSweep:
     def damping_ratio(self) -> np.ndarray:
         return root_damping_ratio(self.p)
 
+    def shared_roots(self, tolerance: float = 1e-6) -> list[tuple[str, str, float]]:
+        """Pairs of tracked modes that sit on one root at some airspeed (a mode lost by the
+        tracking: its own root is missing from the sweep), with that root's frequency [Hz] where
+        they first meet.  Nearly degenerate modes (0.01 % apart in vacuo) can merge this way."""
+        out, seen = [], set()
+        for i in range(len(self.airspeed_m_s)):
+            p = self.p[i]
+            close = np.abs(p[:, None] - p[None, :]) <= tolerance * np.maximum(np.abs(p)[:, None], 1.0)
+            for a, b in np.argwhere(np.triu(close, 1)):
+                if (a, b) not in seen:
+                    seen.add((a, b))
+                    out.append((self.labels[a], self.labels[b], float(root_frequency_hz(p[a]))))
+        return out
+
     def flutter_point(self, modes=None):
         """(V_F [m/s], f_F [Hz], mode index) of the lowest zero crossing of damping from stable to
         unstable among ``modes`` (default all tracked), linearly interpolated; (nan, nan, None) if none."""
@@ -380,12 +394,51 @@ def _mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                             1e-300)
 
 
+class _ScaledLoads:
+    """λ × the loads: the homotopy from the structure alone (λ = 0) to the first airspeed."""
+
+    def __init__(self, loads, scale: float):
+        self.loads, self.scale, self.omega_max = loads, scale, loads.omega_max
+
+    def stiffness_part(self, omega):
+        return self.scale * self.loads.stiffness_part(omega)
+
+    def damping_part(self, omega):
+        return self.scale * self.loads.damping_part(omega)
+
+
+def _track(M, C, K, loads, p_prev, vec_prev, tolerance, pick_first):
+    """One continuation step: every mode from its previous root (one batch entry each), a mode
+    whose shape jumped (MAC < 0.5 against ``vec_prev``) re-picked by the root of best MAC."""
+    res = pk_solve(M, C, K, loads, p_prev[:, None], tolerance=tolerance, pick_first=pick_first)
+    p_now, vec_now = res.p[:, 0], res.vectors[:, :, 0]
+    if vec_prev is not None:
+        jumped = _mac(vec_prev, vec_now) < 0.5
+        for j in np.flatnonzero(jumped):
+            Ceff = C - loads.damping_part(np.abs(p_prev[j].imag)) if loads is not None else C
+            Keff = K - loads.stiffness_part(np.abs(p_prev[j].imag)) if loads is not None else K
+            roots, vecs = quadratic_eigenvalues(M, Ceff, Keff)
+            upper = roots.imag >= 0
+            score = _mac(vec_prev[j][None, :], vecs[:, upper].T)
+            k = int(np.argmax(score))
+            p_now[j], vec_now[j] = roots[upper][k], vecs[:, upper][:, k]
+    return p_now, vec_now
+
+
+# Continuation steps from the structure alone to the first airspeed: at 35 m/s the aerodynamic and
+# gyroscopic shifts (~0.2 Hz) exceed the spacing of close modes (the two engine pitch modes, 0.1 Hz
+# apart), and picking each mode's nearest root there put both on one root.
+HOMOTOPY_STEPS = 16
+
+
 def pk_sweep(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: np.ndarray, p_start: np.ndarray,
-             labels=None, tolerance: float = 1e-9) -> FlutterSweep:
+             labels=None, tolerance: float = 1e-9, C_start: np.ndarray | None = None) -> FlutterSweep:
     """Track modes over airspeed: at every speed each mode starts from its root at the previous one
     (all modes solved at once, one batch entry each) and is checked by eigenvector correlation
     (MAC) against its previous shape; a mode whose shape jumped (MAC < 0.5) is re-picked from a full
-    eigensolution by the root of best MAC.
+    eigensolution by the root of best MAC.  The first speed is reached by continuation from the
+    structure alone (damping ``C_start``, no air) with the loads and C − C_start ramped in
+    ``HOMOTOPY_STEPS`` steps, so that every mode keeps its own root.
 
     Parameters
     ----------
@@ -396,28 +449,24 @@ def pk_sweep(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: n
     airspeeds : (n_V,) float
     p_start : (m,) complex
         Roots at the first speed's start (the in-vacuo ones, i ω).
+    C_start : (n, n), optional
+        Damping of the structure alone, whose roots ``p_start`` approximates (default: C).
     """
     airspeeds = np.asarray(airspeeds, dtype=float)
-    p_prev = np.asarray(p_start, dtype=complex)
-    m, n = len(p_prev), M.shape[0]
+    m, n = len(p_start), M.shape[0]
+    C0 = C if C_start is None else C_start
+    p_prev, vec_prev = _track(M, C0, K, None, np.asarray(p_start, dtype=complex), None, tolerance, True)
+    first = loads_at(airspeeds[0])
+    for k in range(1, HOMOTOPY_STEPS + 1):
+        lam = k / HOMOTOPY_STEPS
+        p_prev, vec_prev = _track(M, C0 + lam * (C - C0), K, _ScaledLoads(first, lam), p_prev, vec_prev, tolerance,
+                                  False)
     P = np.zeros((len(airspeeds), m), complex)
     V_all = np.zeros((len(airspeeds), n, m), complex)
     clamped = np.zeros(len(airspeeds), dtype=int)
-    vec_prev = None
     for i, V in enumerate(airspeeds):
-        loads = loads_at(V)
-        res = pk_solve(M, C, K, loads, p_prev[:, None], tolerance=tolerance, pick_first=(i == 0))
-        p_now, vec_now = res.p[:, 0], res.vectors[:, :, 0]
-        if vec_prev is not None:
-            jumped = _mac(vec_prev, vec_now) < 0.5
-            for j in np.flatnonzero(jumped):
-                Ceff = C - loads.damping_part(np.abs(p_prev[j].imag))
-                Keff = K - loads.stiffness_part(np.abs(p_prev[j].imag))
-                roots, vecs = quadratic_eigenvalues(M, Ceff, Keff)
-                upper = roots.imag >= 0
-                score = _mac(vec_prev[j][None, :], vecs[:, upper].T)
-                k = int(np.argmax(score))
-                p_now[j], vec_now[j] = roots[upper][k], vecs[:, upper][:, k]
+        loads = first if i == 0 else loads_at(V)
+        p_now, vec_now = _track(M, C, K, loads, p_prev, vec_prev, tolerance, False)
         P[i], V_all[i] = p_now, vec_now.T
         clamped[i] = getattr(loads, "clamped", 0)
         p_prev, vec_prev = p_now, vec_now

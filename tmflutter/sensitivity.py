@@ -461,7 +461,7 @@ def _finite(x):
 
 
 def _fmt(x: float, spec: str, scale: float = 1.0) -> str:
-    return "—" if not math.isfinite(x) else format(scale * x, spec)
+    return "—" if not math.isfinite(x) else format(scale * x + 0.0, spec)  # + 0.0: no "−0.00"
 
 
 def _report(table: SensitivityTable, ctx: dict) -> str:
