@@ -335,7 +335,8 @@ def _assert_same_results(a, b):
             except ValueError:
                 assert x == y, head
                 continue
-            assert fx == pytest.approx(fy, rel=1e-9, abs=1e-12), head
+            # abs: the isotropy self-check is itself a 1e-10 difference of equal derivatives
+            assert fx == pytest.approx(fy, rel=1e-9, abs=1e-9), head
 
 
 def test_unreachable_scheduler_is_one_clear_error(tmp_path):
