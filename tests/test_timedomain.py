@@ -56,6 +56,7 @@ def test_matrix_pencil_is_exact_without_noise():
     np.testing.assert_allclose(fit.damping_ratio, [0.05, -0.02], atol=1e-9)
     np.testing.assert_allclose(fit.residues, np.array(shapes).T, atol=1e-7)
     assert fit.residual < 1e-8
+    np.testing.assert_allclose(fit.reconstruct(np.arange(400) / 100), y, atol=1e-7)
 
 
 def test_matrix_pencil_bad_input():

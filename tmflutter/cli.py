@@ -89,12 +89,10 @@ def cmd_derivatives(args) -> int:
         raise InputError(f"--band {args.band:g} Hz exceeds the highest identified frequency {f_max:g} Hz")
     d = tm.derivatives(args.band)
     if args.plot:
-        from .plots import save
         op = args.op or 0
         if not 0 <= op < tm.n_operating_points:
             raise InputError(f"--op {op} is out of range: the file holds {tm.n_operating_points} operating points")
-        save(tm.plot(op=op), args.plot)
-        _err(f"wrote {args.plot}")
+        _save_plot(tm.plot(op=op), args.plot)
     if args.json:
         out = d.to_dict()
         out.update({"propeller": tm.propeller, "variant": tm.variant, "blades": tm.blades,
@@ -143,12 +141,10 @@ def cmd_modes(args) -> int:
     still = blade_modes(prop, settings, 0.0, collective, args.n_modes)
     turning = blade_modes(prop, settings, omega, collective, args.n_modes)
     if args.plot:
-        from .plots import save
         top = max(args.max_rpm or 1.5 * rad_s_to_rpm(omega), 1.0)
         diagram = campbell(prop, settings, rpm_to_rad_s(np.linspace(0.0, top, 25)), collective, args.n_modes,
                            operating_rotor_speed_rad_s=omega, progress=not args.quiet)
-        save(diagram.plot(), args.plot)
-        _err(f"wrote {args.plot}")
+        _save_plot(diagram.plot(), args.plot)
     if args.json:
         print(modes_json(still, turning, rad_s_to_rpm(omega)))
     else:
@@ -209,14 +205,12 @@ def cmd_pylon(args) -> int:
             out["d_omega_stab"] = None
             warnings.append(f"no Δω_stab: a vertex lies outside the map's range ({args.reference} or {args.file})")
     if args.plot:
-        from .plots import save
         overlays = []
         for path in args.overlay or ():
             other = read_transfer_matrix(path)
             _check_op(args.op, other, path)
             overlays.append(stability_map(other, model, args.op))
-        save(smap.plot(overlay=overlays), args.plot)
-        _err(f"wrote {args.plot}")
+        _save_plot(smap.plot(overlay=overlays), args.plot)
     for warning in warnings:
         _err(f"tmflutter: warning: {warning}")
     if args.json:
@@ -286,9 +280,7 @@ def cmd_aircraft(args) -> int:
         _err(f"tmflutter: warning: {clamped} evaluations above the highest tabulated reduced frequency "
              f"{model.k_red[-1]:g} held its value (the highest modes at the lowest speeds)")
     if args.plot:
-        from .plots import save
-        save(result.plot(), args.plot)
-        _err(f"wrote {args.plot}")
+        _save_plot(result.plot(), args.plot)
     if args.json:
         print(json.dumps(result.to_dict()))
     elif math.isfinite(result.V_F_m_s):
@@ -308,8 +300,7 @@ def cmd_sensitivity(args) -> int:
     from .store import ensure_directory
     if args.scheduler and args.jobs != 1:
         raise InputError("--jobs sets local processes; with --scheduler the cluster's workers run the tasks")
-    pylon_path = args.pylon_model or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
-    inputs = StudyInputs.from_files(args.propeller, args.variants, pylon_path, args.aircraft_model)
+    inputs = StudyInputs.from_files(args.propeller, args.variants, _pylon_path(args.pylon_model), args.aircraft_model)
     prop = inputs.propeller
     study = Study.named(args.study, inputs.variants, args.aero)
     out = ensure_directory(args.output)
@@ -370,7 +361,7 @@ def cmd_timedomain(args) -> int:
         raise InputError("timedomain runs one operating point: give one --airspeed")
     prop, settings, ops = _load_configuration(args)
     op = ops[0]
-    pylon_path = args.model or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
+    pylon_path = _pylon_path(args.model)
     pylon = PylonModel.from_toml(pylon_path) if pylon_path else PylonModel()
     transient = TransientSettings(duration_s=args.duration)
     if args.transfer_matrix:
@@ -398,9 +389,7 @@ def cmd_timedomain(args) -> int:
                "omega_stab_tm_rad_s": finite_or_none(sweep.omega_stab_tm_rad_s),
                "omega_stab_time_domain_rad_s": finite_or_none(sweep.omega_stab_time_domain_rad_s)}
         if args.plot:
-            from .plots import save
-            save(sweep.plot(), args.plot)
-            _err(f"wrote {args.plot}")
+            _save_plot(sweep.plot(), args.plot)
         if args.json:
             print(json.dumps(out))
         else:
@@ -416,9 +405,7 @@ def cmd_timedomain(args) -> int:
     out = modes.to_dict()
     out["tm_prediction"] = prediction
     if args.plot:
-        from .plots import save
-        save(modes.plot(), args.plot)
-        _err(f"wrote {args.plot}")
+        _save_plot(modes.plot(), args.plot)
     if args.json:
         print(json.dumps(out))
     else:
@@ -434,6 +421,18 @@ def cmd_timedomain(args) -> int:
 def _check_op(op: int, tm, path) -> None:
     if not 0 <= op < tm.n_operating_points:
         raise InputError(f"--op {op} is out of range: {path} holds {tm.n_operating_points} operating points")
+
+
+def _save_plot(axes, path: str) -> None:
+    from .plots import save
+    save(axes, path)
+    _err(f"wrote {path}")
+
+
+def _pylon_path(given: str | None) -> str | None:
+    """The pylon file given, else the project's aircraft/pylon.toml when run from the project
+    directory, else None (the SPEC §6.1 defaults)."""
+    return given or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
 
 
 def _check_plot_path(path: str) -> None:

@@ -236,12 +236,14 @@ def linearity_error(H_a: np.ndarray, H_b: np.ndarray) -> float:
     return float(max(errors)) if errors else 0.0
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool, desc: str):
+class Progress:
+    """A tqdm bar on stderr, or nothing when not ``enabled`` (``--quiet``, library use)."""
+
+    def __init__(self, total: int, enabled: bool, desc: str, unit: str = "run", initial: int = 0):
         self.bar = None
         if enabled:
             from tqdm import tqdm
-            self.bar = tqdm(total=total, desc=desc, unit="run", leave=False)
+            self.bar = tqdm(total=total, initial=initial, desc=desc, unit=unit, leave=False)
 
     def update(self, n=1):
         if self.bar is not None:
@@ -295,7 +297,7 @@ def identify(prop: Propeller, operating_points: list[OperatingPoint], blades: st
     trims = []
     check_operating_points(prop, operating_points, settings, blades)
     n_runs = 2 * (1 + 12)  # per density: a reference and six DOFs at two amplitudes
-    bar = _Progress(n_op * (n_runs + 1), progress, f"identify {prop.name}/{prop.variant}/{blades}/{aero_model}")
+    bar = Progress(n_op * (n_runs + 1), progress, f"identify {prop.name}/{prop.variant}/{blades}/{aero_model}")
     executor = None
     try:
         if jobs > 1:

@@ -52,12 +52,13 @@ class ModalFit:
         """ζ = −Re p/|p| (positive = stable)."""
         return root_damping_ratio(self.p)
 
-    def reconstruct(self, n_samples: int, dt: float) -> np.ndarray:
-        """The fitted signal (n_channels, n_samples), conjugate poles included."""
-        k = np.arange(n_samples)
-        out = np.zeros((self.residues.shape[0], n_samples))
+    def reconstruct(self, t_s: np.ndarray) -> np.ndarray:
+        """The fitted signal (n_channels, n) at times ``t_s`` [s] after the first fitted sample,
+        conjugate poles included."""
+        t_s = np.asarray(t_s, dtype=float)
+        out = np.zeros((self.residues.shape[0], len(t_s)))
         for j, p in enumerate(self.p):
-            term = self.residues[:, j:j + 1] * np.exp(p * dt * k)[None, :]
+            term = self.residues[:, j:j + 1] * np.exp(p * t_s)[None, :]
             out += 2.0 * term.real if p.imag > 0 else term.real
         return out
 

@@ -279,12 +279,8 @@ def plot_transient(modes, axes=None):
     if axes is None:
         fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
     t0, t1 = modes.window_s
-    dt = float(np.median(np.diff(tr.time_s)))
     t = tr.time_s[(tr.time_s >= t0) & (tr.time_s <= t1)]
-    k = np.round((t - t0) / dt).astype(int)
-    fitted = np.zeros((2, len(t)))
-    for j, p in enumerate(modes.fit.p):
-        fitted += 2.0 * (modes.fit.residues[:, j:j + 1] * np.exp(p * dt * k)[None, :]).real
+    fitted = modes.fit.reconstruct(t - t0)
     text = ", ".join(f"{f:.3f} Hz ζ = {z:+.4f} ({w or 'static'})"
                      for f, z, w in zip(modes.frequency_hz, modes.damping_ratio, modes.whirl))
     for ax, c, name in zip(axes, range(2), ("pitch θ", "yaw ψ")):

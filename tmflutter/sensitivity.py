@@ -25,7 +25,8 @@ import numpy as np
 from . import __version__
 from .derivatives import PITCH_DERIVATIVES
 from .errors import InputError, TmflutterError
-from .identify import TransferMatrix, identify, inputs_digest
+from .flutter import finite_or_none
+from .identify import Progress, TransferMatrix, identify, inputs_digest
 from .pylon import relative_change
 from .propeller import BLADE_MODELS, IdentificationSettings, OperatingPoint, Propeller, Variant, find_variant
 
@@ -237,7 +238,7 @@ class ConfigurationResult:
     def to_dict(self) -> dict:
         d = asdict(self)
         for k in ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz"):
-            d[k] = None if not math.isfinite(d[k]) else d[k]
+            d[k] = finite_or_none(d[k])
         return d
 
     @classmethod
@@ -434,9 +435,10 @@ class SensitivityTable:
     def to_dict(self) -> dict:
         return {"study": self.study.name, "aero_model": self.study.aero_model,
                 "airspeed_factors": list(self.study.airspeed_factors),
-                "rows": [dict(r.result.to_dict(), d_omega_stab=_finite(r.d_omega_stab), dV_F_m_s=_finite(r.dV_F_m_s),
-                              dV_F_bound_m_s=_finite(r.dV_F_bound_m_s),
-                              d_derivatives={k: _finite(v) for k, v in r.d_derivatives.items()}) for r in self.rows],
+                "rows": [dict(r.result.to_dict(), d_omega_stab=finite_or_none(r.d_omega_stab),
+                              dV_F_m_s=finite_or_none(r.dV_F_m_s), dV_F_bound_m_s=finite_or_none(r.dV_F_bound_m_s),
+                              d_derivatives={k: finite_or_none(v) for k, v in r.d_derivatives.items()})
+                         for r in self.rows],
                 "failures": self.failures, "statistics": self.statistics,
                 "antisymmetry_flags": [asdict(f) for f in self.antisymmetry_flags()]}
 
@@ -454,10 +456,6 @@ class SensitivityTable:
 
     def report(self, context: dict) -> str:
         return _report(self, context)
-
-
-def _finite(x):
-    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def _fmt(x: float, spec: str, scale: float = 1.0) -> str:
@@ -660,22 +658,6 @@ def _runner(jobs: int, scheduler: str | None):
     return _SerialRunner()
 
 
-class _Bar:
-    def __init__(self, total: int, initial: int, enabled: bool, desc: str):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, initial=initial, desc=desc, unit="task", leave=False)
-
-    def update(self):
-        if self.bar is not None:
-            self.bar.update()
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-
-
 @dataclass(frozen=True)
 class StudyInputs:
     """The models a study runs on.
@@ -783,7 +765,7 @@ def _run_study(study, inputs, out, jobs, scheduler, progress, on_identified) -> 
     n_tasks = sum(len(t) for _, t in configs.values())
     runner = _runner(jobs, scheduler)
     stats["workers"] = runner.description
-    bar = _Bar(n_tasks + len(configs), n_tasks - len(todo), progress, f"study {study.name}")
+    bar = Progress(n_tasks + len(configs), progress, f"study {study.name}", unit="task", initial=n_tasks - len(todo))
     pending = {}
 
     def configuration_done(config):

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import aero
 from .errors import InputError
-from .identify import rotor_mass_properties
+from .identify import Progress, rotor_mass_properties
 from .kernels import run_free_loop
 from .mjmodel import CARRIER_JOINTS, build_model, describe_model
 from .modal import ModalFit, matrix_pencil, oscillatory_modes
@@ -323,9 +323,10 @@ class ValidationSweep:
 def stability_boundary(prop: Propeller, op: OperatingPoint, blades: str, aero_model: str,
                        settings: IdentificationSettings, pylon: PylonModel, f_low_hz: float, f_high_hz: float,
                        rel_tol: float = 2e-3, transient: TransientSettings | None = None,
-                       trim: TrimResult | None = None) -> float:
+                       trim: TrimResult | None = None, bracket_damping: tuple[float, float] | None = None) -> float:
     """ω_stab/2π from the time domain: bisection on the diagonal between an unstable ``f_low_hz``
-    and a stable ``f_high_hz`` on the sign of the least-damped mode's damping ratio [Hz]."""
+    and a stable ``f_high_hz`` on the sign of the least-damped mode's damping ratio [Hz].
+    ``bracket_damping``: that damping ratio at the two ends if already simulated (a sweep)."""
     transient = transient or TransientSettings()
     trim = trim or trim_windmilling(prop, op, blades, aero_model, settings)
 
@@ -333,7 +334,8 @@ def stability_boundary(prop: Propeller, op: OperatingPoint, blades: str, aero_mo
         return time_domain_modes(prop, op, blades, aero_model, settings, pylon, f, f, transient, trim).least_damping_ratio
 
     lo, hi = f_low_hz, f_high_hz
-    if not (least(lo) < 0.0 < least(hi)):
+    z_lo, z_hi = bracket_damping if bracket_damping is not None else (least(lo), least(hi))
+    if not (z_lo < 0.0 < z_hi):
         raise InputError(f"the time-domain runs do not bracket the stability boundary between {lo:g} and {hi:g} Hz")
     while hi - lo > rel_tol * lo:
         mid = 0.5 * (lo + hi)
@@ -357,19 +359,14 @@ def validation_sweep(prop: Propeller, op: OperatingPoint, blades: str, aero_mode
     td = np.empty((len(f_hz), 2))
     td_f = np.empty_like(td)
     td_w = np.empty(td.shape, dtype=object)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(f_hz), desc="time-domain sweep", unit="run", leave=False)
+    bar = Progress(len(f_hz), progress, "time-domain sweep")
     try:
         for i, f in enumerate(f_hz):
             m = time_domain_modes(prop, op, blades, aero_model, settings, pylon, f, f, transient, trim)
             td[i], td_f[i], td_w[i] = m.damping_ratio, m.frequency_hz, m.whirl
-            if bar is not None:
-                bar.update()
+            bar.update()
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     modes = pylon_modes(tm, pylon, f_hz, f_hz, 0)
     order = np.argsort(modes.result.frequency_hz, axis=-1)
     tm_z = np.take_along_axis(modes.result.damping_ratio, order, axis=-1)
@@ -383,7 +380,7 @@ def validation_sweep(prop: Propeller, op: OperatingPoint, blades: str, aero_mode
         if len(crossing):
             i = int(crossing[-1])
             f_b = stability_boundary(prop, op, blades, aero_model, settings, pylon, f_hz[i], f_hz[i + 1],
-                                     transient=transient, trim=trim)
+                                     transient=transient, trim=trim, bracket_damping=(least[i], least[i + 1]))
             omega_td = HZ_TO_RAD_S * f_b
     label = f"{prop.name}/{prop.variant}/{blades}/{aero_model} at {op.airspeed_m_s:.4g} m/s on the pylon"
     return ValidationSweep(f_hz, td, tm_z, td_f, tm_f, td_w, tm_w, label, omega_tm, omega_td)
