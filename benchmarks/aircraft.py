@@ -24,10 +24,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from tmflutter.aircraft import aircraft_flutter  # noqa: E402
+from tmflutter.analysis.aircraft.flutter import aircraft_flutter  # noqa: E402
 from tmflutter.identify import identify  # noqa: E402
-from tmflutter.propeller import load_propeller  # noqa: E402
-from tmflutter.store import read_aircraft_model  # noqa: E402
+from tmflutter.inputs.case import Case  # noqa: E402
+from tmflutter.inputs.propeller import load_propeller  # noqa: E402
+from tmflutter.io.hdf5 import read_aircraft_model  # noqa: E402
 
 
 def timed(fn):
@@ -40,11 +41,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--lk-speeds", type=int, default=6)
     args = parser.parse_args()
-    from test_aircraft_chain import loads_kernel_pk
-    model = read_aircraft_model(ROOT / "aircraft" / "generic_turboprop.h5")
-    prop, settings = load_propeller(ROOT / "propeller_models" / "g5.toml")
+    from support.loads_kernel import loads_kernel_pk
+    model = read_aircraft_model("generic_turboprop")
+    prop, settings = load_propeller("g5")
     ops = [replace(prop.reference, airspeed_m_s=f * prop.reference.airspeed_m_s) for f in (0.25, 0.5, 0.75, 1.0, 1.2)]
-    tm = identify(prop, ops, "rigid", "unsteady", settings, jobs=2)
+    tm = identify([Case(prop, op, "rigid", "unsteady", settings) for op in ops], jobs=2)
     speeds = np.linspace(tm.airspeed_m_s.min(), tm.airspeed_m_s.max(), 136)
     bare, t_bare = timed(lambda: aircraft_flutter(model, speeds))
     coupled, t_coupled = timed(lambda: aircraft_flutter(model, speeds, tm))

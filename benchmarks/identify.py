@@ -24,9 +24,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tmflutter.identify import identify  # noqa: E402
-from tmflutter.mjmodel import build_model  # noqa: E402
-from tmflutter.propeller import load_propeller  # noqa: E402
-from tmflutter.simulate import Trajectory, simulate  # noqa: E402
+from tmflutter.inputs.case import Case  # noqa: E402
+from tmflutter.inputs.propeller import load_propeller  # noqa: E402
+from tmflutter.model.mjmodel import build_model  # noqa: E402
+from tmflutter.model.simulate import Trajectory, simulate  # noqa: E402
 from tmflutter.units import DEG_TO_RAD  # noqa: E402
 
 
@@ -89,7 +90,7 @@ def main() -> None:
         walls = {}
         for aero_model, jobs in cases:
             t0 = time.perf_counter()
-            identify(prop, [op], blades, aero_model, settings, jobs=jobs)
+            identify(Case(prop, op, blades, aero_model, settings), jobs=jobs)
             walls[f"{aero_model}_jobs{jobs}_s"] = round(time.perf_counter() - t0, 3)
         out[blades]["identification_wall_s"] = walls
     out["identification_runs"] = 26

@@ -19,10 +19,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tmflutter.flutter import quadratic_eigenvalues  # noqa: E402
+from tmflutter.analysis.flutter import quadratic_eigenvalues  # noqa: E402
+from tmflutter.analysis.pylon import find_f_stab, gyroscopic, pylon_modes, stability_map  # noqa: E402
 from tmflutter.identify import identify  # noqa: E402
-from tmflutter.propeller import load_propeller  # noqa: E402
-from tmflutter.pylon import PylonModel, find_f_stab, gyroscopic, pylon_modes, stability_map  # noqa: E402
+from tmflutter.inputs.case import Case  # noqa: E402
+from tmflutter.inputs.propeller import load_propeller  # noqa: E402
+from tmflutter.inputs.pylon import PylonModel  # noqa: E402
 
 
 def best(fn, repeat=3):
@@ -35,8 +37,8 @@ def best(fn, repeat=3):
 
 
 def main():
-    prop, settings = load_propeller(ROOT / "propeller_models" / "g5.toml")
-    tm = identify(prop, [prop.reference], "rigid", "unsteady", settings)
+    prop, settings = load_propeller("g5")
+    tm = identify(Case(prop, prop.reference, "rigid", "unsteady", settings))
     model = PylonModel()
     f = model.grid.frequencies_hz
     fp, fy = np.meshgrid(f, f)

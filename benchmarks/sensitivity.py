@@ -27,8 +27,10 @@ import mujoco
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tmflutter.mjmodel import build_model  # noqa: E402
-from tmflutter.sensitivity import Study, StudyInputs, run_study, write_outputs  # noqa: E402
+from tmflutter.model.mjmodel import build_model  # noqa: E402
+from tmflutter.study.definition import Study, StudyInputs  # noqa: E402
+from tmflutter.study.report import write_outputs  # noqa: E402
+from tmflutter.study.run import run_study  # noqa: E402
 from tmflutter.units import DEG_TO_RAD  # noqa: E402
 
 TARGET_S = 20 * 60.0  # issue 6: the paper study in at most 20 minutes on this 2-core machine
@@ -53,8 +55,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--dir", help="study directory (default: a new temporary one)")
     args = parser.parse_args()
-    inputs = StudyInputs.from_files(ROOT / "propeller_models" / "g5.toml", pylon=ROOT / "aircraft" / "pylon.toml",
-                                    aircraft=ROOT / "aircraft" / "generic_turboprop.h5")
+    inputs = StudyInputs.from_files("g5", pylon="pylon", aircraft="generic_turboprop")
     prop = inputs.propeller
     study = Study.named(args.study, inputs.variants)
 

@@ -1,23 +1,21 @@
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-G5 = ROOT / "propeller_models" / "g5.toml"
-VARIANTS = ROOT / "propeller_models" / "variants.toml"
+from support import G5, ROOT, VARIANTS, cases
 
 
 @pytest.fixture(scope="session")
 def g5():
-    from tmflutter.propeller import load_propeller
+    from tmflutter.inputs.propeller import load_propeller
     return load_propeller(G5)
 
 
 @pytest.fixture(scope="session")
 def variants():
-    from tmflutter.propeller import load_variants
+    from tmflutter.inputs.variants import load_variants
     return load_variants(VARIANTS)
 
 
@@ -26,7 +24,7 @@ def g5_quasi_steady(g5):
     """Rigid G5 identified at the reference point with quasi-steady aerodynamics."""
     from tmflutter.identify import identify
     prop, settings = g5
-    return identify(prop, [prop.reference], "rigid", "quasi-steady", settings)
+    return identify(cases(prop, settings, "rigid", "quasi-steady"))
 
 
 @pytest.fixture(scope="session")
@@ -34,7 +32,7 @@ def g5_unsteady(g5):
     """Rigid G5 identified at the reference point with unsteady aerodynamics."""
     from tmflutter.identify import identify
     prop, settings = g5
-    return identify(prop, [prop.reference], "rigid", "unsteady", settings)
+    return identify(cases(prop, settings, "rigid", "unsteady"))
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,7 @@ import pytest
 
 from tmflutter.cli import main
 
-from conftest import G5, VARIANTS
+from support import G5, VARIANTS
 
 
 @pytest.fixture
@@ -152,7 +152,7 @@ def test_unusable_requests_fail_before_work(workdir, capsys, argv, message):
 
 
 def test_derivatives_option_errors(workdir, capsys, g5_quasi_steady):
-    from tmflutter.store import write_transfer_matrix
+    from tmflutter.io.hdf5 import write_transfer_matrix
     path = workdir / "H.h5"
     write_transfer_matrix(path, g5_quasi_steady)
     for argv, message in ((["--band", "1000"], "exceeds the highest identified frequency"),

@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from tmflutter.derivatives import (ALL_DERIVATIVES, PITCH_DERIVATIVES, _group, fit_derivatives,
-                                   strip_theory_derivatives)
+from tmflutter.derivatives import ALL_DERIVATIVES, PITCH_DERIVATIVES, derivative_group, fit_derivatives
 from tmflutter.identify import identify
-from tmflutter.trim import trim_windmilling
+from tmflutter.model.strip_theory import strip_theory_derivatives
+from tmflutter.model.trim import trim_windmilling
 
-import independent_strip_theory
+from support import case, cases
+from support import strip_theory as independent_strip_theory
 
 
 def closed_form_quasi_steady(prop, op):
@@ -46,7 +47,7 @@ def _assert_derivatives_agree(identified: dict, reference: dict, rel: float, flo
     """|identified − reference| ≤ max(rel·|reference|, floor·scale), scale the largest reference
     derivative of the same group: derivatives that are zero by symmetry are held to the floor."""
     for name in ALL_DERIVATIVES:
-        scale = max(abs(reference[n]) for n in ALL_DERIVATIVES if _group(n) == _group(name))
+        scale = max(abs(reference[n]) for n in ALL_DERIVATIVES if derivative_group(n) == derivative_group(name))
         assert abs(identified[name] - reference[name]) <= max(rel * abs(reference[name]), floor * scale), name
 
 
@@ -66,7 +67,7 @@ def test_all_derivatives_match_direct_strip_theory(g5, g5_quasi_steady):
 
 def _check_variant(prop, settings, variants, name):
     p = variants[name].apply(prop, "rigid")
-    tm = identify(p, [p.reference], "rigid", "quasi-steady", settings)
+    tm = identify(cases(p, settings, "rigid", "quasi-steady"))
     direct = independent_strip_theory.derivatives(p, p.reference, tm.collective_rad[0])
     _assert_derivatives_agree({k: v[0] for k, v in tm.derivatives().values.items()}, direct, rel=1e-3, floor=3e-5)
     assert tm.linearity_error[0] < 0.01 and tm.isotropy_error[0] < 0.02
@@ -93,7 +94,7 @@ def test_every_rigid_variant_trims(g5, variants):
     assert len(rigid) == 16
     for variant in rigid:
         p = variant.apply(prop, "rigid")
-        trim = trim_windmilling(p, p.reference, "rigid", "quasi-steady", settings)
+        trim = trim_windmilling(case(p, settings, "rigid", "quasi-steady"))
         assert abs(trim.torque_Nm) <= settings.trim.tolerance * trim.torque_per_degree_Nm, variant.name
 
 
@@ -144,7 +145,7 @@ def test_rotation_sense_mirrors_cross_coupling(g5, g5_unsteady):
     sign, so the cross-coupling derivatives flip and the direct ones stay."""
     prop, settings = g5
     ccw = replace(prop, rotation="counterclockwise")
-    mirrored = identify(ccw, [ccw.reference], "rigid", "unsteady", settings).derivatives()
+    mirrored = identify(cases(ccw, settings, "rigid", "unsteady")).derivatives()
     cw = g5_unsteady.derivatives()
     flips = {"y": -1, "z": 1, "m": 1, "n": -1}
     wrt = {"theta": 1, "q": 1, "psi": -1, "r": -1}
@@ -156,17 +157,17 @@ def test_rotation_sense_mirrors_cross_coupling(g5, g5_unsteady):
 def test_record_length_and_parallel_runs_do_not_change_h(g5, g5_unsteady):
     """A twice longer record (the response has decayed) and two worker processes give the same H."""
     prop, settings = g5
-    longer = identify(prop, [prop.reference], "rigid", "unsteady", replace(settings, record_s=2 * settings.record_s))
+    longer = identify(cases(prop, replace(settings, record_s=2 * settings.record_s), "rigid", "unsteady"))
     scale = np.abs(g5_unsteady.H).max()
     assert np.max(np.abs(longer.H - g5_unsteady.H)) < 1e-9 * scale
-    parallel = identify(prop, [prop.reference], "rigid", "unsteady", settings, jobs=2)
+    parallel = identify(cases(prop, settings, "rigid", "unsteady"), jobs=2)
     np.testing.assert_array_equal(parallel.H, g5_unsteady.H)
 
 
 def test_several_airspeeds_are_each_trimmed(g5):
     prop, settings = g5
     ops = [replace(prop.reference, airspeed_m_s=v) for v in (80.0, 142.0)]
-    tm = identify(prop, ops, "rigid", "quasi-steady", settings)
+    tm = identify(cases(prop, settings, "rigid", "quasi-steady", ops))
     # zero angle of attack at 75 % radius is not the trim at 80 m/s, but the trimmed torque is zero
     assert np.all(np.abs(tm.torque_Nm) < 1e-3)
     assert tm.collective_rad[0] < tm.collective_rad[1]

@@ -1,8 +1,14 @@
 """tmflutter: propeller whirl flutter with the Transfer-Matrix method.
 
-The pipeline stages live in one module each: ``propeller`` (validated inputs), ``aero`` (strip
-theory), ``mjmodel`` (MuJoCo model building), ``simulate`` (prescribed hub motion), ``trim``,
-``identify``, ``store`` (HDF5), ``derivatives``, ``plots`` and ``cli``.
+The package is layered; every import points down (``tests/test_layout.py`` checks it):
+
+- ``errors``, ``units``, ``conventions`` (frames, signs, names), then the shared data types
+  ``derivatives`` (the Rodden–Rose fit), ``transfer_matrix`` and ``aircraft_model`` — numpy only;
+- ``io`` (files, HDF5 schemas, the study cache, shipped models) and ``present`` (plots that import
+  nothing of the science, progress bars);
+- ``inputs`` (validated TOML inputs and the ``Case``), ``model`` (MuJoCo, strip theory, trim,
+  blade modes), ``identify``, ``analysis`` (p-k, pylon, aircraft), ``validation`` (time domain,
+  matrix pencil, FE beam), ``study`` (the sensitivity study) and ``cli`` on top.
 """
 
 __version__ = "0.1.0"

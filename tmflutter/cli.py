@@ -24,16 +24,19 @@ def _err(*lines: str) -> None:
         print(line, file=sys.stderr)
 
 
-def _load_configuration(args):
-    """Propeller (variant applied), settings and operating points from the common arguments."""
-    from .propeller import OperatingPoint, find_variant, load_propeller, load_variants
+def _load_cases(args) -> list:
+    """The cases of the common arguments: the propeller (variant applied) with its blade and
+    aerodynamic model and settings, at each operating point asked for."""
+    from .inputs.case import Case
+    from .inputs.propeller import OperatingPoint, load_propeller
+    from .inputs.variants import find_variant, load_variants, variants_path
     from .units import rpm_to_rad_s
     prop, settings = load_propeller(args.propeller)
-    variants_path = Path(args.variants) if args.variants else Path(args.propeller).with_name("variants.toml")
-    if args.variants or args.variant != "nominal" or variants_path.exists():
-        if not variants_path.exists():
-            raise InputError(f"variants file {variants_path} does not exist")
-        variant = find_variant(load_variants(variants_path), args.variant)
+    variants_file = variants_path(args.propeller, args.variants)
+    if args.variants or args.variant != "nominal" or variants_file.exists():
+        if not variants_file.exists():
+            raise InputError(f"variants file {variants_file} does not exist")
+        variant = find_variant(load_variants(variants_file), args.variant)
         prop = variant.apply(prop, args.blades)
     ref = prop.reference
     rotor_speed = rpm_to_rad_s(args.rpm) if getattr(args, "rpm", None) is not None else ref.rotor_speed_rad_s
@@ -44,20 +47,24 @@ def _load_configuration(args):
     if getattr(args, "timestep", None) is not None:
         field = "elastic_timestep_s" if args.blades == "elastic" else "timestep_s"
         settings = replace(settings, **{field: args.timestep})
-    return prop, settings, ops
+    aero = getattr(args, "aero", "quasi-steady")
+    return [Case(prop, op, args.blades, aero, settings) for op in ops]
 
 
 def cmd_identify(args) -> int:
-    from .identify import ISOTROPY_LIMIT, LINEARITY_LIMIT, check_operating_points, identify
-    from .store import check_writable, write_transfer_matrix
+    from .identify import check_operating_points, identify
+    from .io.files import check_writable
+    from .io.hdf5 import write_transfer_matrix
+    from .transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT
     from .units import DEG_TO_RAD
     check_writable(args.output)
-    prop, settings, ops = _load_configuration(args)
-    for warning in check_operating_points(prop, ops, settings, args.blades):
+    cases = _load_cases(args)
+    for warning in check_operating_points(cases):
         _err(f"tmflutter: warning: {warning}")
+    prop = cases[0].propeller
     _err(f"identifying {prop.name} / {prop.variant} / {args.blades} / {args.aero} at "
-         f"{', '.join(f'{o.airspeed_m_s:g}' for o in ops)} m/s")
-    tm = identify(prop, ops, args.blades, args.aero, settings, jobs=args.jobs, progress=not args.quiet)
+         f"{', '.join(f'{c.operating_point.airspeed_m_s:g}' for c in cases)} m/s")
+    tm = identify(cases, jobs=args.jobs, progress=not args.quiet)
     write_transfer_matrix(args.output, tm)
     failed = []
     for k in range(tm.n_operating_points):
@@ -78,7 +85,7 @@ def cmd_identify(args) -> int:
 
 
 def cmd_derivatives(args) -> int:
-    from .store import read_transfer_matrix
+    from .io.hdf5 import read_transfer_matrix
     if args.op is not None and not args.plot:
         raise InputError("--op selects the operating point of --plot; give --plot too")
     if args.plot:
@@ -106,23 +113,24 @@ def cmd_derivatives(args) -> int:
     return 0
 
 
-def _collective(args, prop, settings, op) -> float:
-    """--collective-deg, or the windmilling trim of the blade model at the operating point [rad]."""
-    from .trim import trim_windmilling
+def _collective(args, case) -> float:
+    """--collective-deg, or the windmilling trim of the case (quasi-steady) [rad]."""
+    from .model.trim import trim_windmilling
     from .units import DEG_TO_RAD
     if args.collective_deg is not None:
         return args.collective_deg * DEG_TO_RAD
-    return trim_windmilling(prop, op, args.blades, "quasi-steady", settings).collective_rad
+    return trim_windmilling(case).collective_rad
 
 
 def cmd_model(args) -> int:
-    from .mjmodel import describe_model
-    from .store import check_writable, write_text
+    from .io.files import check_writable, write_text
+    from .model.mjmodel import describe_model
     from .units import DEG_TO_RAD
     check_writable(args.mjcf)
-    prop, settings, ops = _load_configuration(args)
-    collective = _collective(args, prop, settings, ops[0])
-    desc = describe_model(prop, collective, args.blades, settings)
+    case = _load_cases(args)[0]
+    prop = case.propeller
+    collective = _collective(args, case)
+    desc = describe_model(prop, collective, args.blades, case.settings)
     write_text(args.mjcf, desc.mjcf)
     _err(f"wrote {args.mjcf} ({prop.name} / {prop.variant} / {args.blades}, collective "
          f"{collective / DEG_TO_RAD:.4f} deg); view it with: python -m mujoco.viewer --mjcf={args.mjcf}")
@@ -130,14 +138,15 @@ def cmd_model(args) -> int:
 
 
 def cmd_modes(args) -> int:
-    from .modes import blade_modes, campbell, modes_json
+    from .model.blade_modes import blade_modes, campbell, modes_json
     from .units import DEG_TO_RAD, rad_s_to_rpm, rpm_to_rad_s
     if args.plot:
         _check_plot_path(args.plot)
     args.blades = "elastic"
-    prop, settings, ops = _load_configuration(args)
-    collective = _collective(args, prop, settings, ops[0])
-    omega = ops[0].rotor_speed_rad_s
+    case = _load_cases(args)[0]
+    prop, settings = case.propeller, case.settings
+    collective = _collective(args, case)
+    omega = case.operating_point.rotor_speed_rad_s
     still = blade_modes(prop, settings, 0.0, collective, args.n_modes)
     turning = blade_modes(prop, settings, omega, collective, args.n_modes)
     if args.plot:
@@ -159,16 +168,17 @@ def cmd_modes(args) -> int:
 
 
 def cmd_pylon(args) -> int:
-    from .flutter import finite_or_none
-    from .pylon import PylonModel, find_f_stab, pylon_modes, relative_change, stability_map
-    from .store import read_transfer_matrix
+    from .analysis.pylon import find_f_stab, pylon_modes, relative_change, stability_map
+    from .conventions import finite_or_none
+    from .inputs.pylon import PylonModel
+    from .io.hdf5 import read_transfer_matrix
     if args.at and (args.plot or args.overlay or args.reference):
         raise InputError("--at gives the modes at one point; --plot, --overlay and --reference belong to the map")
     if args.overlay and not args.plot:
         raise InputError("--overlay draws on the map of --plot; give --plot too")
     if args.plot:
         _check_plot_path(args.plot)
-    model = PylonModel.from_toml(args.model) if args.model else PylonModel()
+    model = PylonModel.from_toml(args.model)
     tm = read_transfer_matrix(args.file)
     _check_op(args.op, tm, args.file)
     if args.at:
@@ -225,17 +235,18 @@ def cmd_pylon(args) -> int:
 
 
 def cmd_build_aircraft(args) -> int:
-    from .aircraft import build_aircraft
-    from .identify import rotor_mass_properties
-    from .mjmodel import build_model
-    from .propeller import load_propeller
-    from .store import check_writable, write_aircraft_model
-    from .trim import trim_windmilling
+    from .analysis.aircraft.build import build_aircraft
+    from .inputs.case import Case
+    from .inputs.propeller import load_propeller
+    from .io.files import check_writable
+    from .io.hdf5 import write_aircraft_model
+    from .model.mjmodel import build_model
+    from .model.trim import trim_windmilling
     check_writable(args.output)
     prop, settings = load_propeller(args.propeller)
-    trim = trim_windmilling(prop, prop.reference, "rigid", "quasi-steady", settings)
+    trim = trim_windmilling(Case(prop, prop.reference, "rigid", "quasi-steady", settings))
     cm = build_model(prop, trim.collective_rad, "rigid", settings)
-    mass, diametral = rotor_mass_properties(cm)
+    mass, diametral = cm.rotor_mass_properties()
     rotor = {"mass_kg": mass, "polar_inertia_kg_m2": cm.polar_inertia_kg_m2, "diametral_inertia_kg_m2": diametral,
              "rotor_speed_rad_s": prop.reference.rotor_speed_rad_s, "rotation": prop.rotation}
     model = build_aircraft(args.parameters, rotor)
@@ -259,8 +270,8 @@ def _speeds(text: str):
 
 
 def cmd_aircraft(args) -> int:
-    from .aircraft import aircraft_flutter
-    from .store import read_aircraft_model, read_transfer_matrix
+    from .analysis.aircraft.flutter import aircraft_flutter
+    from .io.hdf5 import read_aircraft_model, read_transfer_matrix
     if args.plot:
         _check_plot_path(args.plot)
     model = read_aircraft_model(args.model)
@@ -295,12 +306,14 @@ def cmd_aircraft(args) -> int:
 
 def cmd_sensitivity(args) -> int:
     from datetime import datetime, timezone
-    from .identify import LINEARITY_LIMIT
-    from .sensitivity import Study, StudyInputs, run_study, write_outputs
-    from .store import ensure_directory
+    from .io.files import ensure_directory
+    from .study.definition import Study, StudyInputs
+    from .study.report import write_outputs
+    from .study.run import run_study
+    from .transfer_matrix import LINEARITY_LIMIT
     if args.scheduler and args.jobs != 1:
         raise InputError("--jobs sets local processes; with --scheduler the cluster's workers run the tasks")
-    inputs = StudyInputs.from_files(args.propeller, args.variants, _pylon_path(args.pylon_model), args.aircraft_model)
+    inputs = StudyInputs.from_files(args.propeller, args.variants, args.pylon_model, args.aircraft_model)
     prop = inputs.propeller
     study = Study.named(args.study, inputs.variants, args.aero)
     out = ensure_directory(args.output)
@@ -309,7 +322,7 @@ def cmd_sensitivity(args) -> int:
          f"{n_id} identifications; cache in {out / 'cache'}")
     table = run_study(study, inputs, out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet)
     st = table.statistics
-    context = {"propeller": f"{prop.name} ({args.propeller})",
+    context = {"propeller": f"{prop.name} ({args.propeller or 'shipped'})",
                "created_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
                "airspeeds": ", ".join(f"{op.airspeed_m_s:.4g}" for op in study.operating_points(prop))}
     paths = write_outputs(table, out, context)
@@ -341,12 +354,13 @@ def cmd_sensitivity(args) -> int:
 
 
 def cmd_timedomain(args) -> int:
-    from .units import rad_s_to_rpm
-    from .flutter import finite_or_none
+    from .analysis.pylon import pylon_modes
+    from .conventions import finite_or_none
     from .identify import identify
-    from .pylon import PylonModel, pylon_modes
-    from .store import read_transfer_matrix
-    from .timedomain import TransientSettings, time_domain_modes, validation_sweep
+    from .inputs.pylon import PylonModel
+    from .io.hdf5 import read_transfer_matrix
+    from .units import rad_s_to_rpm
+    from .validation.timedomain import TransientSettings, time_domain_modes, validation_sweep
     if args.sweep is None and (args.f_pitch is None or args.f_yaw is None):
         raise InputError("give --f-pitch and --f-yaw, or --sweep F_MIN F_MAX N for the validation sweep")
     if args.sweep is not None and (args.f_pitch is not None or args.f_yaw is not None):
@@ -359,10 +373,9 @@ def cmd_timedomain(args) -> int:
         _check_plot_path(args.plot)
     if args.airspeed and len(args.airspeed) > 1:
         raise InputError("timedomain runs one operating point: give one --airspeed")
-    prop, settings, ops = _load_configuration(args)
-    op = ops[0]
-    pylon_path = _pylon_path(args.model)
-    pylon = PylonModel.from_toml(pylon_path) if pylon_path else PylonModel()
+    case = _load_cases(args)[0]
+    prop, op = case.propeller, case.operating_point
+    pylon = PylonModel.from_toml(args.model)
     transient = TransientSettings(duration_s=args.duration)
     if args.transfer_matrix:
         tm = read_transfer_matrix(args.transfer_matrix)
@@ -379,10 +392,10 @@ def cmd_timedomain(args) -> int:
     else:
         _err(f"identifying H of {prop.name} / {prop.variant} / {args.blades} / {args.aero} at {op.airspeed_m_s:g} m/s "
              "for the TM prediction")
-        tm = identify(prop, [op], args.blades, args.aero, settings, jobs=args.jobs, progress=not args.quiet)
+        tm = identify(case, jobs=args.jobs, progress=not args.quiet)
     if args.sweep is not None:
-        sweep = validation_sweep(prop, op, args.blades, args.aero, settings, pylon, tm,
-                                 np.linspace(f_min, f_max, int(n)), transient, progress=not args.quiet)
+        sweep = validation_sweep(case, pylon, tm, np.linspace(f_min, f_max, int(n)), transient,
+                                 progress=not args.quiet)
         out = {"f_hz": sweep.f_hz.tolist(), "time_domain_damping_ratio": sweep.time_domain.tolist(),
                "tm_damping_ratio": sweep.tm.tolist(), "time_domain_frequency_hz": sweep.time_domain_frequency_hz.tolist(),
                "tm_frequency_hz": sweep.tm_frequency_hz.tolist(),
@@ -400,7 +413,7 @@ def cmd_timedomain(args) -> int:
             _err(f"ω_stab: TM {sweep.omega_stab_tm_rad_s:.3f} rad/s, time domain "
                  f"{sweep.omega_stab_time_domain_rad_s:.3f} rad/s")
         return 0
-    modes = time_domain_modes(prop, op, args.blades, args.aero, settings, pylon, args.f_pitch, args.f_yaw, transient)
+    modes = time_domain_modes(case, pylon, args.f_pitch, args.f_yaw, transient)
     prediction = pylon_modes(tm, pylon, np.array([args.f_pitch]), np.array([args.f_yaw]), 0).to_dict((0,))
     out = modes.to_dict()
     out["tm_prediction"] = prediction
@@ -424,19 +437,13 @@ def _check_op(op: int, tm, path) -> None:
 
 
 def _save_plot(axes, path: str) -> None:
-    from .plots import save
+    from .present.plots import save
     save(axes, path)
     _err(f"wrote {path}")
 
 
-def _pylon_path(given: str | None) -> str | None:
-    """The pylon file given, else the project's aircraft/pylon.toml when run from the project
-    directory, else None (the SPEC §6.1 defaults)."""
-    return given or ("aircraft/pylon.toml" if Path("aircraft/pylon.toml").exists() else None)
-
-
 def _check_plot_path(path: str) -> None:
-    from .store import check_writable
+    from .io.files import check_writable
     check_writable(path)
     if Path(path).suffix.lower() not in (".png", ".pdf", ".svg") or str(path).endswith(("/", "\\")):
         raise InputError(f"plot file {path} must end in .png, .pdf or .svg")
@@ -481,7 +488,7 @@ def _positive_int(text: str) -> int:
 
 
 def _add_configuration(p: argparse.ArgumentParser, speeds: bool = True, blades: bool = True) -> None:
-    p.add_argument("propeller", help="propeller TOML file, e.g. propeller_models/g5.toml")
+    p.add_argument("propeller", help="propeller TOML file, or a shipped propeller by name (g5)")
     p.add_argument("--variant", default="nominal", help="blade-parameter variant (default: nominal)")
     p.add_argument("--variants", help="variants TOML file (default: variants.toml beside the propeller file)")
     if blades:
@@ -526,7 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("pylon", help="stability map and ω_stab of the simplified 2-DOF pylon model")
     p.add_argument("file", help="transfer-matrix HDF5 file")
-    p.add_argument("--model", help="pylon TOML file (default: SPEC §6.1, as aircraft/pylon.toml)")
+    p.add_argument("--model", help="pylon TOML file or shipped name (default: pylon, SPEC §6.1)")
     p.add_argument("--plot", help="stability map (PNG/PDF/SVG)")
     p.add_argument("--overlay", nargs="+", metavar="H.h5", help="further transfer-matrix files drawn on the map")
     p.add_argument("--reference", metavar="H.h5", help="reference file for Δω_stab")
@@ -538,7 +545,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("aircraft", help="p-k flutter sweep of the generic twin turboprop with the propeller")
     p.add_argument("file", nargs="?", help="transfer-matrix HDF5 file (at several airspeeds)")
-    p.add_argument("--model", default="aircraft/generic_turboprop.h5", help="aircraft model file")
+    p.add_argument("--model", help="aircraft model file or shipped name (default: generic_turboprop)")
     p.add_argument("--speeds", type=_speeds, help="START:STOP:STEP [m/s] (default: the identified range, 1 m/s)")
     p.add_argument("--no-propeller", action="store_true", help="the bare aircraft")
     p.add_argument("--allow-extrapolation", action="store_true",
@@ -548,20 +555,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_aircraft)
 
     p = sub.add_parser("build-aircraft", help="build the aircraft model file from its parameter file")
-    p.add_argument("parameters", help="aircraft parameter TOML, e.g. aircraft/generic_turboprop.toml")
-    p.add_argument("--propeller", default="propeller_models/g5.toml", help="propeller whose rotor mass the hubs carry")
+    p.add_argument("parameters", help="aircraft parameter TOML, or a shipped one by name (generic_turboprop)")
+    p.add_argument("--propeller", help="propeller whose rotor mass the hubs carry (file or shipped name; default g5)")
     p.add_argument("-o", "--output", required=True, help="output HDF5 file")
     p.set_defaults(func=cmd_build_aircraft)
 
     p = sub.add_parser("sensitivity", help="the blade-parameter sensitivity study: Δω_stab, ΔV_F and derivative changes")
     p.add_argument("--study", choices=("paper", "quick"), default="paper",
                    help="paper: every variant (SPEC §5); quick: a few at coarse settings (default: paper)")
-    p.add_argument("--propeller", default="propeller_models/g5.toml", help="propeller TOML file")
+    p.add_argument("--propeller", help="propeller TOML file or shipped name (default: g5)")
     p.add_argument("--variants", help="variants TOML file (default: variants.toml beside the propeller file)")
     p.add_argument("--aero", choices=("quasi-steady", "unsteady"), default="unsteady",
                    help="blade aerodynamics (default: unsteady)")
-    p.add_argument("--pylon-model", help="pylon TOML file (default: aircraft/pylon.toml)")
-    p.add_argument("--aircraft-model", default="aircraft/generic_turboprop.h5", help="aircraft model file")
+    p.add_argument("--pylon-model", help="pylon TOML file or shipped name (default: pylon)")
+    p.add_argument("--aircraft-model", help="aircraft model file or shipped name (default: generic_turboprop)")
     p.add_argument("--jobs", type=_positive_int, default=1, help="worker processes on this machine")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the tasks on a Dask distributed cluster "
                    "(e.g. tcp://host:8786) instead of local processes")
@@ -579,7 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--f-yaw", type=_support_frequency, metavar="HZ", help="yaw support frequency [Hz]")
     p.add_argument("--sweep", nargs=3, type=_positive_float, metavar=("F_MIN", "F_MAX", "N"),
                    help="validation sweep on the diagonal f_pitch = f_yaw with the time-domain ω_stab")
-    p.add_argument("--model", help="pylon TOML file (default: aircraft/pylon.toml)")
+    p.add_argument("--model", help="pylon TOML file or shipped name (default: pylon)")
     p.add_argument("--transfer-matrix", metavar="H.h5", help="identified H of the same configuration for the TM "
                    "prediction (default: identify it now)")
     p.add_argument("--duration", type=_positive_float, default=4.0, help="simulated time [s] (default 4)")

@@ -6,7 +6,8 @@ With q∞ = ½ρV², S = πR², D = 2R and rates made non-dimensional by R/V,
 
 at the hub.  H is fitted over a low-frequency band by H(iω) ≈ H0 + iω H1 with real H0 and H1
 (the least-squares fit of a real-valued system over the band −f..f, where H(−ω) = conj H(ω)):
-H0 is the band mean of Re H and H1 the least-squares slope of Im H against ω.
+H0 is the band mean of Re H and H1 the least-squares slope of Im H against ω.  Numpy only: the
+fit works on any object with the arrays of a ``TransferMatrix``.
 """
 
 from __future__ import annotations
@@ -17,9 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .aero import quasi_steady_section_loads
-from .mjmodel import blade_frame, blade_strips, section_vectors
-from .propeller import OperatingPoint, Propeller
+from .errors import InputError
 
 _ROW = {"y": 1, "z": 2, "m": 4, "n": 5}
 _COL = {"theta": 4, "psi": 5}
@@ -41,7 +40,7 @@ def _index(name: str) -> tuple[int, int, bool]:
     return _ROW[row], _RATE[wrt], True
 
 
-def _group(name: str) -> tuple[bool, bool]:
+def derivative_group(name: str) -> tuple[bool, bool]:
     """(is_moment, is_rate): the derivatives that are compared on one scale."""
     return name[1] in "mn", name.split("_", 1)[1] in _RATE
 
@@ -87,7 +86,7 @@ class Derivatives:
 
     def plot(self, ax=None, names=PITCH_DERIVATIVES):
         """Derivatives against airspeed; see ``plots.plot_derivatives``."""
-        from .plots import plot_derivatives
+        from .present.plots import plot_derivatives
         return plot_derivatives(self, names=names, ax=ax)
 
 
@@ -116,7 +115,6 @@ def fit_derivatives(tm, band_hz: float = 20.0) -> Derivatives:
     f = tm.omega_rad_s / (2.0 * math.pi)
     sel = f <= band_hz + 1e-9
     if np.count_nonzero(sel) < 3:
-        from .errors import InputError
         raise InputError(f"the fit band 0..{band_hz} Hz holds fewer than three base frequencies")
     w = tm.omega_rad_s[sel]
     Hb = tm.H[:, sel]
@@ -132,8 +130,8 @@ def isotropy_errors(d: Derivatives) -> dict:
     pair that is zero by symmetry.  dict of name pair to (n_op,) float."""
     out = {}
     for a, b, sign in ISOTROPY_PAIRS:
-        group = _group(a)
-        largest = np.max(np.abs(np.array([d.values[n] for n in ALL_DERIVATIVES if _group(n) == group])), axis=0)
+        group = derivative_group(a)
+        largest = np.max(np.abs(np.array([d.values[n] for n in ALL_DERIVATIVES if derivative_group(n) == group])), axis=0)
         scale = np.maximum(np.maximum(np.abs(d.values[a]), np.abs(d.values[b])), 0.05 * largest)
         out[f"{a}~{b}"] = np.abs(d.values[a] - sign * d.values[b]) / np.where(scale > 0, scale, 1.0)
     return out
@@ -142,67 +140,3 @@ def isotropy_errors(d: Derivatives) -> dict:
 def isotropy_error(d: Derivatives) -> np.ndarray:
     """Largest symmetry-pair disagreement at each operating point, (n_op,)."""
     return np.max(np.array(list(isotropy_errors(d).values())), axis=0)
-
-
-# --------------------------------------------------------------------------------------------
-# Direct evaluation of quasi-steady strip theory on a tilted or rotating hub, without MuJoCo.
-
-def _rotation(axis: int, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R = np.eye(3)
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
-def quasi_steady_hub_loads(prop: Propeller, op: OperatingPoint, collective_rad: float, tilt=(0.0, 0.0),
-                           rate=(0.0, 0.0), azimuths: int = 4) -> np.ndarray:
-    """Steady hub loads [Fx, Fy, Fz, Mx, My, Mz] in the nacelle frame of the quasi-steady strip
-    theory, for a hub tilted by (θ, ψ) [rad] and turning at pitch and yaw rates (q, r) [rad/s],
-    averaged over ``azimuths`` rotor positions across one blade passage."""
-    R_hub = _rotation(1, tilt[0]) @ _rotation(2, tilt[1])
-    omega_hub = np.array([0.0, rate[0], rate[1]])
-    spin_axis = R_hub @ np.array([1.0, 0.0, 0.0])
-    omega = omega_hub + prop.spin_sign * op.rotor_speed_rad_s * spin_axis
-    strips = blade_strips(prop)
-    e_c_l, e_n_l = section_vectors(prop.spin_sign, strips["twist"])
-    offset = prop.blade.sweep_m * (strips["r"] / prop.radius_m) ** 2
-    v_air = np.array([-op.airspeed_m_s, 0.0, 0.0])
-    total = np.zeros(6)
-    for a in range(azimuths):
-        psi0 = 2.0 * math.pi / prop.n_blades * a / azimuths
-        R_spin = _rotation(0, prop.spin_sign * psi0)
-        for k in range(prop.n_blades):
-            frame = R_hub @ R_spin @ blade_frame(prop, k, collective_rad)
-            root = frame[:, 0] * prop.blade.root_radius_m
-            for i, r in enumerate(strips["r"]):
-                local = np.array([r - prop.blade.root_radius_m, 0.0, 0.0]) - offset[i] * e_c_l[i]
-                p_qc = root + frame @ local
-                polar = {key: strips[key][i] for key in ("CL0", "CLa", "CMa", "CD0")}
-                force, moment = quasi_steady_section_loads(
-                    p_qc, frame @ e_c_l[i], frame @ e_n_l[i], strips["chord"][i], strips["width"][i], polar,
-                    op.density_kg_m3, v_air, lambda p: np.cross(omega, p))
-                total[:3] += force
-                total[3:] += np.cross(p_qc, force) + moment
-    total /= azimuths
-    return np.concatenate([R_hub.T @ total[:3], R_hub.T @ total[3:]])
-
-
-def strip_theory_derivatives(prop: Propeller, op: OperatingPoint, collective_rad: float,
-                             step_rad: float = 1e-4) -> dict:
-    """The 16 quasi-steady derivatives by central differences of ``quasi_steady_hub_loads``:
-    tilt for θ, ψ and steady rotation for q, r.  dict of name to float."""
-    rate_step = step_rad * op.airspeed_m_s / prop.radius_m
-    H0 = np.zeros((1, 6, 6))
-    H1 = np.zeros((1, 6, 6))
-    for axis, col in ((0, 4), (1, 5)):
-        tilt = np.zeros(2)
-        tilt[axis] = step_rad
-        H0[0, :, col] = (quasi_steady_hub_loads(prop, op, collective_rad, tilt=tilt)
-                         - quasi_steady_hub_loads(prop, op, collective_rad, tilt=-tilt)) / (2 * step_rad)
-        rate = np.zeros(2)
-        rate[axis] = rate_step
-        H1[0, :, col] = (quasi_steady_hub_loads(prop, op, collective_rad, rate=rate)
-                         - quasi_steady_hub_loads(prop, op, collective_rad, rate=-rate)) / (2 * rate_step)
-    values = derivatives_from_matrices(H0, H1, op.airspeed_m_s, op.density_kg_m3, prop.radius_m)
-    return {k: float(v[0]) for k, v in values.items()}

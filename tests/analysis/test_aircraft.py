@@ -1,0 +1,162 @@
+"""The generic twin turboprop: the committed model file, its p-k sweep with G5, and Loads Kernel."""
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tmflutter.analysis.aircraft.flutter import aircraft_flutter
+from tmflutter.analysis.flutter import quadratic_eigenvalues
+from tmflutter.errors import InputError
+from tmflutter.identify import identify
+from tmflutter.io.hdf5 import read_aircraft_model
+
+from support import AIRCRAFT_MODEL as MODEL
+from support import AIRCRAFT_PARAMETERS as PARAMETERS
+from support import G5, cases
+from support.loads_kernel import loads_kernel_pk
+
+
+@pytest.fixture(scope="module")
+def model():
+    return read_aircraft_model(MODEL)
+
+
+@pytest.fixture(scope="module")
+def g5_speeds(g5):
+    """G5, rigid blades, unsteady aerodynamics, at 0.25, 0.5, 0.75, 1.0 and 1.2 V_ref."""
+    prop, settings = g5
+    ops = [replace(prop.reference, airspeed_m_s=f * prop.reference.airspeed_m_s) for f in (0.25, 0.5, 0.75, 1.0, 1.2)]
+    return identify(cases(prop, settings, "rigid", "unsteady", ops), jobs=2)
+
+
+def test_model_file(model):
+    assert model.n_modes == 50
+    assert int(np.sum(model.rigid)) == 6 and np.all(model.frequency_hz[model.rigid] < 0.05)
+    assert len(model.k_red) >= 12 and model.k_red[0] == 0 and model.k_red[-1] >= 2
+    assert model.Q_gen.shape == (len(model.k_red), 50, 50)
+    assert model.hub_shapes.shape == (2, 6, 50)
+    labels = " ".join(model.labels)
+    for name in ("sym wing bending", "antisym wing bending", "wing torsion", "engine pitch", "engine yaw",
+                 "fuselage", "tail"):
+        assert name in labels, name
+    # the gyroscopic matrix is skew (it does no work)
+    np.testing.assert_allclose(model.gyroscopic, -model.gyroscopic.T, atol=1e-12)
+
+
+def test_regenerating_the_model_reproduces_the_file(model, tmp_path):
+    """The committed file is what `tmflutter build-aircraft` makes of the parameter file."""
+    from tmflutter.cli import main
+    out = tmp_path / "rebuilt.h5"
+    assert main(["build-aircraft", str(PARAMETERS), "--propeller", str(G5),
+                 "-o", str(out)]) == 0
+    rebuilt = read_aircraft_model(out)
+    elastic = ~model.rigid
+    np.testing.assert_array_equal(rebuilt.rigid, model.rigid)
+    np.testing.assert_allclose(rebuilt.frequency_hz[elastic], model.frequency_hz[elastic], rtol=1e-9)
+    assert rebuilt.labels == model.labels
+    scale = np.abs(model.Q_gen).max()
+    assert np.max(np.abs(rebuilt.Q_gen - model.Q_gen)) < 1e-6 * scale
+    np.testing.assert_allclose(rebuilt.hub_shapes, model.hub_shapes, atol=1e-8)
+
+
+def test_zero_airspeed_gives_the_in_vacuo_modes(model):
+    """Acceptance 3: at V = 0 the roots are those of the structure alone (with the turning rotors'
+    gyroscopic coupling and the structural damping)."""
+    result = aircraft_flutter(model, np.array([0.0, 1e-6]))
+    elastic = ~model.rigid
+    n = model.n_modes
+    K = np.diag(np.where(elastic, model.omega_rad_s**2, 0.0))
+    D = np.diag(2 * model.damping_ratio * model.omega_rad_s) + model.gyroscopic
+    roots, _ = quadratic_eigenvalues(np.eye(n), D, K)
+    for p in result.sweep.p[0]:
+        assert np.min(np.abs(roots - p)) < 1e-9 * abs(p)
+
+
+def test_zero_transfer_matrix_leaves_the_bare_aircraft(model, g5_speeds):
+    """Acceptance 4: an exactly zero propeller H changes nothing (to 1e-10)."""
+    zero = replace(g5_speeds, H=np.zeros_like(g5_speeds.H))
+    speeds = np.arange(40.0, 170.0, 5.0)
+    bare, with_zero = aircraft_flutter(model, speeds), aircraft_flutter(model, speeds, zero)
+    assert np.max(np.abs(bare.sweep.p - with_zero.sweep.p)) <= 1e-10 * np.max(np.abs(bare.sweep.p))
+
+
+def test_g5_makes_the_aircraft_whirl(model, g5_speeds):
+    """The mount stiffness is chosen so that G5 flutters between 110 and 160 m/s in an engine whirl
+    mode (measured: 142.7 m/s, 4.02 Hz, symmetric engine pitch, backward whirl on both hubs)."""
+    result = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
+    assert 110.0 <= result.V_F_m_s <= 160.0
+    assert "engine" in result.critical_label
+    assert result.critical_whirl == ("backward", "backward")
+    bare = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0))
+    assert math.isnan(bare.V_F_m_s)  # the propellers make the instability
+
+
+def test_close_modes_keep_their_own_roots(model, g5_speeds):
+    """The two engine pitch modes are 0.1 Hz apart in vacuo and shift by 0.2 Hz at the first
+    airspeed: picking each one's nearest root there put both on one root (and lost the other mode)
+    until the sweep reached its first speed by continuation from the structure alone.  Checked
+    by the mode shapes: the symmetric mode pitches both hubs in phase, the antisymmetric one in
+    antiphase, and the flutter root is the symmetric one."""
+    result = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
+    sweep = result.sweep
+    shared = sweep.shared_roots()
+    assert not [pair for pair in shared if pair[2] < 20.0], shared  # none in the whirl range
+    i = int(np.argmin(np.abs(sweep.airspeed_m_s - result.V_F_m_s)))
+    for label, sign in (("sym engine pitch 1", 1.0), ("antisym engine pitch 1", -1.0)):
+        j = sweep.labels.index(label)
+        theta = np.einsum("hdn,n->hd", model.hub_shapes, sweep.vectors[i, :, j])[:, 4]  # pitch at hubR, hubL
+        assert (theta[1] / theta[0]).real * sign > 0.5
+    assert result.critical_label == "sym engine pitch 1"
+
+
+def test_airspeeds_outside_the_identified_range_are_refused(model, g5_speeds):
+    with pytest.raises(InputError, match="outside the identified range"):
+        aircraft_flutter(model, np.arange(30.0, 100.0, 5.0), g5_speeds)
+    ok = aircraft_flutter(model, np.arange(30.0, 40.0, 5.0), g5_speeds, allow_extrapolation=True)
+    assert np.all(np.isfinite(ok.sweep.p))
+
+
+def _loads_kernel_against_ours(model, speeds):
+    n = model.n_modes
+    K = np.diag(np.where(~model.rigid, model.omega_rad_s**2, 0.0))
+    D = np.diag(2 * model.damping_ratio * model.omega_rad_s) + model.gyroscopic
+    lk = loads_kernel_pk(np.eye(n), D, K, model.k_red[1:], model.Q_gen[1:], model.reference_chord_m, 1.225, speeds)
+    ours = aircraft_flutter(model, speeds)
+    for j in range(ours.sweep.p.shape[1]):
+        k = int(np.argmin(np.abs(lk["freqs"][0] - ours.sweep.frequency_hz[0, j])))
+        np.testing.assert_allclose(ours.sweep.frequency_hz[:, j], lk["freqs"][:, k], rtol=5e-3)
+        np.testing.assert_allclose(ours.sweep.damping_ratio[:, j], -lk["damping"][:, k], atol=5e-3)
+    # neither finds an elastic mode going unstable in this range
+    assert math.isnan(ours.V_F_m_s)
+    tracked = [int(np.argmin(np.abs(lk["freqs"][0] - f))) for f in ours.sweep.frequency_hz[0]]
+    assert np.all(lk["damping"][:, tracked] < 0)
+
+
+def test_against_loads_kernel_aircraft(model):
+    """Acceptance 1 on the bare aircraft (a few speeds: Loads Kernel needs ~8 s per speed here):
+    every tracked mode's frequency to 0.5 % and damping to 0.005 (measured 0.09 % and 0.0003).
+    Loads Kernel's table starts at the first non-zero k (it divides by k)."""
+    _loads_kernel_against_ours(model, np.array([60.0, 150.0]))
+
+
+@pytest.mark.slow
+def test_against_loads_kernel_aircraft_speed_range(model):
+    _loads_kernel_against_ours(model, np.arange(40.0, 171.0, 10.0))
+
+
+def test_aircraft_command(tmp_path, capsys, g5_speeds):
+    from tmflutter.cli import main
+    from tmflutter.io.hdf5 import write_transfer_matrix
+    h = tmp_path / "g5.h5"
+    write_transfer_matrix(h, g5_speeds)
+    assert main(["aircraft", str(h), "--model", str(MODEL), "--json", "--plot", str(tmp_path / "vg.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"V_F_m_s", "flutter_frequency_hz", "label"} <= set(out) and 110 <= out["V_F_m_s"] <= 160
+    assert (tmp_path / "vg.png").stat().st_size > 20000
+    assert main(["aircraft", str(h), "--model", str(MODEL), "--speeds", "20:100:5"]) == 2
+    assert "outside the identified range" in capsys.readouterr().err
+    assert main(["aircraft", "--no-propeller", "--model", str(MODEL), "--speeds", "40:200:10", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["V_F_m_s"] is None

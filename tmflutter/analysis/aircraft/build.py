@@ -1,0 +1,332 @@
+"""The aircraft model from its parameter file (SPEC §6.2): a stick model of fuselage, wings, tails
+and engine nacelles on pitch and yaw mounts, its normal modes with labels, the doublet-lattice
+forces of the lifting surfaces, the hub mode shapes and the rotors' gyroscopic coupling.
+
+Each component is added by its own function from its own table of the file; axes of the model:
+x aft, y right, z up (``aircraft_model.HUB_FROM_MODEL`` turns hub-node motion into the hub frame).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ...aircraft_model import HUB_FROM_MODEL, AircraftModel
+from ...conventions import spin_sign
+from ...errors import InputError
+from ...inputs.toml import TomlTable, name_errors_by_file
+from ...io.files import read_text, read_toml
+from ...io.shipped import locate
+from . import dlm
+from .fem import StickModel
+
+STIFF = 1e12  # links and mount translations that are rigid in all but name [N m², N/m]
+
+
+def _vec(t: TomlTable, key: str) -> np.ndarray:
+    value = t.raw(key)
+    if not (isinstance(value, list) and len(value) == 3 and all(isinstance(v, (int, float)) for v in value)):
+        raise InputError(f"field '{key}' in {t.where} must be a list of three numbers")
+    return np.array(value, dtype=float)
+
+
+def _positive(t: TomlTable, key: str) -> float:
+    v = t.number(key)
+    if v <= 0:
+        raise InputError(f"field '{key}' in {t.where} must be positive")
+    return v
+
+
+@dataclass
+class _Builder:
+    """The stick model being assembled, the element group of each beam (for the mode labels), the
+    lifting surfaces and the hub nodes."""
+
+    model: StickModel = field(default_factory=StickModel)
+    groups: dict = field(default_factory=dict)  # element group → list of (a, b) node pairs
+    surfaces: list = field(default_factory=list)  # dlm.Surface
+    hubs: list = field(default_factory=list)  # (hub name, node)
+
+    def node(self, name, position):
+        return self.model.add_node(name, position)
+
+    def beam(self, group, a, b, EA, GJ, EI_1, EI_2, up=(0.0, 0.0, 1.0)):
+        self.model.add_beam(a, b, EA, GJ, EI_1, EI_2, up)
+        self.groups.setdefault(group, []).append((a, b))
+
+    def rigid_link(self, a, b):
+        self.beam("link", a, b, STIFF, STIFF, STIFF, STIFF)
+
+    def surface_nodes(self, prefix: str, root: np.ndarray, tip: np.ndarray, n: int, side: float):
+        """Node indices and names of a beam from root to tip, mirrored to y < 0 for side −1."""
+        names, idx = [], []
+        for i, s in enumerate(np.linspace(0.0, 1.0, n)):
+            p = root + s * (tip - root)
+            p = np.array([p[0], side * p[1], p[2]])
+            names.append(f"{prefix}{i}")
+            idx.append(self.node(names[-1], p))
+        return idx, names
+
+
+@dataclass(frozen=True)
+class _AircraftTable:
+    """The ``[aircraft]`` table: name, number of modes, Mach number, reference chord [m], reduced
+    frequencies of the doublet lattice and the modal damping ratio."""
+
+    name: str
+    n_modes: int
+    mach: float
+    reference_chord_m: float
+    k_red: np.ndarray
+    modal_damping_ratio: float
+
+    @classmethod
+    def from_table(cls, a: TomlTable) -> "_AircraftTable":
+        out = cls(a.string("name"), a.integer("n_modes"), a.number("mach"), _positive(a, "reference_chord_m"),
+                  np.array(a.raw("reduced_frequencies"), dtype=float), a.number("modal_damping_ratio"))
+        a.finish()
+        k_red = out.k_red
+        if not (0.0 <= out.mach < 0.9):
+            raise InputError("aircraft mach must lie in [0, 0.9) for the doublet lattice")
+        if len(k_red) < 12 or k_red[0] != 0.0 or np.any(np.diff(k_red) <= 0) or k_red[-1] < 2.0:
+            raise InputError("aircraft reduced_frequencies must start at 0, increase, hold at least 12 values and "
+                             "reach at least 2")
+        if not 6 < out.n_modes <= 200:
+            raise InputError("aircraft n_modes must lie between 7 and 200")
+        return out
+
+
+def build_aircraft(path: str | Path, rotor: dict) -> AircraftModel:
+    """Build the aircraft model from its parameter file.
+
+    Parameters
+    ----------
+    path : path or str
+        The TOML parameter file (see aircraft/generic_turboprop.toml), or a shipped one by name.
+    rotor : dict
+        ``mass_kg``, ``polar_inertia_kg_m2``, ``diametral_inertia_kg_m2``, ``rotor_speed_rad_s`` and
+        ``rotation`` of each propeller (its rigid-body part and its spin).
+    """
+    path = locate(path, "aircraft parameters")
+    text = read_text(path)
+    data = read_toml(path)
+    source = path.name
+    with name_errors_by_file(source):
+        top = TomlTable(data, source)
+        aircraft = _AircraftTable.from_table(top.table("aircraft"))
+        b = _Builder()
+        fuselage = _add_fuselage(b, top.table("fuselage"))
+        wing_nodes = _add_wings(b, top.table("wing"), fuselage)
+        for key, vertical in (("horizontal_tail", False), ("vertical_tail", True)):
+            _add_tail(b, top.table(key), vertical, fuselage)
+        engine = top.table("engine")
+        top.finish()
+        _add_engines(b, engine, rotor, wing_nodes)
+    return _assemble(b, aircraft, rotor, text)
+
+
+class _Fuselage:
+    """The fuselage's nodes along x: the root of every other component hangs on the nearest one."""
+
+    def __init__(self, x_m: np.ndarray, nodes: list[int]):
+        self.x_m, self.nodes = x_m, nodes
+
+    def nearest(self, x: float) -> int:
+        return self.nodes[int(np.argmin(np.abs(self.x_m - x)))]
+
+
+def _add_fuselage(b: _Builder, f: TomlTable) -> _Fuselage:
+    xs, ms = np.array(f.raw("x_m"), float), np.array(f.raw("mass_kg"), float)
+    EA, GJ, EIl, EIv = (f.number("EA_N"), f.number("GJ_N_m2"), f.number("EI_lateral_N_m2"),
+                        f.number("EI_vertical_N_m2"))
+    f.finish()
+    if len(xs) != len(ms) or len(xs) < 3:
+        raise InputError("fuselage x_m and mass_kg must be lists of the same length (≥ 3)")
+    fus = [b.node(f"fus{i}", (x, 0.0, 0.0)) for i, x in enumerate(xs)]
+    for i in range(len(fus) - 1):
+        b.beam("fuselage", fus[i], fus[i + 1], EA, GJ, EIl, EIv)
+    for node, m in zip(fus, ms):
+        b.model.add_mass(node, m, inertia=m * np.diag([1.0, 1.5, 1.5]))  # radius of gyration ≈ 1 m
+    return _Fuselage(xs, fus)
+
+
+def _add_wings(b: _Builder, w: TomlTable, fuselage: _Fuselage) -> dict:
+    """Both wings on their elastic axis, with distributed mass and torsion inertia; returns the
+    node indices and names of each side ("R", "L")."""
+    root_le, tip_le = _vec(w, "root_le_m"), _vec(w, "tip_le_m")
+    c_root, c_tip = _positive(w, "root_chord_m"), _positive(w, "tip_chord_m")
+    ea, cg = w.number("elastic_axis_over_chord"), w.number("cg_over_chord")
+    n_st = w.integer("n_stations")
+    m_root, m_tip = _positive(w, "mass_root_kg_m"), _positive(w, "mass_tip_kg_m")
+    j_ratio = _positive(w, "torsion_inertia_over_chord2")
+    props = {k: (_positive(w, f"{k}_root_N_m2"), _positive(w, f"{k}_tip_N_m2")) for k in ("EI_bending", "EI_inplane", "GJ")}
+    wing_EA = _positive(w, "EA_N")
+    n_ps, n_pc = w.integer("panels_span"), w.integer("panels_chord")
+    w.finish()
+    wing_nodes = {}
+    for side, tag in ((1.0, "R"), (-1.0, "L")):
+        root_ea = root_le + np.array([ea * c_root, 0, 0])
+        tip_ea = tip_le + np.array([ea * c_tip, 0, 0])
+        idx, names = b.surface_nodes(f"wing{tag}", root_ea, tip_ea, n_st, side)
+        wing_nodes[tag] = (idx, names)
+        s_of = np.linspace(0.0, 1.0, n_st)
+        for i in range(n_st - 1):
+            s = 0.5 * (s_of[i] + s_of[i + 1])
+            lerp = {k: v[0] + s * (v[1] - v[0]) for k, v in props.items()}
+            b.beam("wing", idx[i], idx[i + 1], wing_EA, lerp["GJ"], lerp["EI_inplane"], lerp["EI_bending"])
+        span = np.linalg.norm((tip_le - root_le)[1:])
+        for i, node in enumerate(idx):
+            s = s_of[i]
+            width = span / (n_st - 1) * (0.5 if i in (0, n_st - 1) else 1.0)
+            m = (m_root + s * (m_tip - m_root)) * width
+            c = c_root + s * (c_tip - c_root)
+            J = m * j_ratio * c * c
+            b.model.add_mass(node, m, offset=((cg - ea) * c, 0.0, 0.0),
+                             inertia=np.diag([m * width * width / 12 + 1e-3 * J, J, J]))
+        b.rigid_link(fuselage.nearest(root_ea[0]), idx[0])
+        b.surfaces.append(dlm.Surface(f"wing{tag}", tuple(root_le * [1, side, 1]), tuple(tip_le * [1, side, 1]),
+                                      c_root, c_tip, n_ps, n_pc, tuple(names)))
+    return wing_nodes
+
+
+def _add_tail(b: _Builder, t: TomlTable, vertical: bool, fuselage: _Fuselage) -> None:
+    """A horizontal tail (both sides) or the vertical tail, on an axis at 40 % of the chord."""
+    root_le, tip_le = _vec(t, "root_le_m"), _vec(t, "tip_le_m")
+    c_root, c_tip = _positive(t, "root_chord_m"), _positive(t, "tip_chord_m")
+    n_st = t.integer("n_stations")
+    m_len = _positive(t, "mass_kg_m")
+    EIb, EIi, GJ = _positive(t, "EI_bending_N_m2"), _positive(t, "EI_inplane_N_m2"), _positive(t, "GJ_N_m2")
+    n_ps, n_pc = t.integer("panels_span"), t.integer("panels_chord")
+    t.finish()
+    sides = ((1.0, ""),) if vertical else ((1.0, "R"), (-1.0, "L"))
+    for side, tag in sides:
+        root_ea = root_le + np.array([0.4 * c_root, 0, 0])
+        tip_ea = tip_le + np.array([0.4 * c_tip, 0, 0])
+        prefix = ("vt" if vertical else "ht") + tag
+        idx, names = b.surface_nodes(prefix, root_ea, tip_ea, n_st, side)
+        up = (0.0, 1.0, 0.0) if vertical else (0.0, 0.0, 1.0)  # bending toward the surface normal
+        for i in range(n_st - 1):
+            b.beam("tail", idx[i], idx[i + 1], STIFF, GJ, EIi, EIb, up)
+        length = np.linalg.norm(tip_le - root_le)
+        for i, node in enumerate(idx):
+            width = length / (n_st - 1) * (0.5 if i in (0, n_st - 1) else 1.0)
+            m = m_len * width
+            c = c_root + i / (n_st - 1) * (c_tip - c_root)
+            b.model.add_mass(node, m, inertia=m * np.diag([0.06 * c * c, 0.06 * c * c, 0.06 * c * c]))
+        b.rigid_link(fuselage.nearest(root_ea[0]), idx[0])
+        b.surfaces.append(dlm.Surface(prefix, tuple(root_le * [1, side, 1]), tuple(tip_le * [1, side, 1]),
+                                      c_root, c_tip, n_ps, n_pc, tuple(names)))
+
+
+def _add_engines(b: _Builder, e: TomlTable, rotor: dict, wing_nodes: dict) -> None:
+    """An engine on each wing: a nacelle on pitch and yaw mount springs about a pivot behind the
+    hub, the rotor's rigid-body inertia at the hub.  The mount frequencies refer to the inertia of
+    nacelle and rotor about the pivot."""
+    y_e, hub_x, hub_z = _positive(e, "y_m"), e.number("hub_x_m"), e.number("hub_z_m")
+    a_p = _positive(e, "pivot_distance_m")
+    m_n, d_n = _positive(e, "nacelle_mass_kg"), e.number("nacelle_cg_behind_pivot_m")
+    I_n, I_nr = _positive(e, "nacelle_pitch_inertia_kg_m2"), _positive(e, "nacelle_roll_inertia_kg_m2")
+    f_pitch, f_yaw = _positive(e, "mount_pitch_frequency_hz"), _positive(e, "mount_yaw_frequency_hz")
+    e.finish()
+    m_r, Ix, Id = rotor["mass_kg"], rotor["polar_inertia_kg_m2"], rotor["diametral_inertia_kg_m2"]
+    I_pivot = I_n + m_n * d_n**2 + Id + m_r * a_p**2
+    k_pitch, k_yaw = I_pivot * (2 * math.pi * f_pitch) ** 2, I_pivot * (2 * math.pi * f_yaw) ** 2
+    for side, tag in ((1.0, "R"), (-1.0, "L")):
+        idx, _ = wing_nodes[tag]
+        positions = np.array([b.model.nodes[i] for i in idx])
+        attach = idx[int(np.argmin(np.abs(np.abs(positions[:, 1]) - y_e)))]
+        pivot = np.array([hub_x + a_p, side * y_e, hub_z])
+        pylon = b.node(f"pylon{tag}", pivot)
+        nacelle = b.node(f"nacelle{tag}", pivot)
+        hub = b.node(f"hub{tag}", (hub_x, side * y_e, hub_z))
+        b.rigid_link(attach, pylon)
+        b.model.add_spring(pylon, nacelle, np.diag([STIFF, STIFF, STIFF, STIFF, k_pitch, k_yaw]))
+        b.rigid_link(nacelle, hub)
+        b.model.add_mass(nacelle, m_n, offset=(d_n, 0.0, 0.0), inertia=np.diag([I_nr, I_n, I_n]))
+        b.model.add_mass(hub, m_r, inertia=np.diag([Ix, Id, Id]))
+        b.hubs.append((f"hub{tag}", hub))
+
+
+def _assemble(b: _Builder, aircraft: _AircraftTable, rotor: dict, text: str) -> AircraftModel:
+    """Modes and labels of the assembled structure, Q_gen of its surfaces, the hub shapes and the
+    rotors' gyroscopic coupling."""
+    modes = b.model.modes(aircraft.n_modes)
+    labels, rigid = _label_modes(b, modes)
+    positions = {nm: modes.nodes[k] for k, nm in enumerate(modes.names)}
+    shapes = {nm: modes.at(k) for k, nm in enumerate(modes.names)}
+    ga = dlm.generalized_aerodynamics(b.surfaces, positions, shapes, aircraft.mach, aircraft.k_red,
+                                      aircraft.reference_chord_m)
+    hub_shapes = np.array([HUB_FROM_MODEL @ modes.at(i) for _, i in b.hubs])
+    damping = np.where(rigid, 0.0, aircraft.modal_damping_ratio)
+    h = spin_sign(rotor["rotation"]) * rotor["polar_inertia_kg_m2"] * rotor["rotor_speed_rad_s"]
+    return AircraftModel(aircraft.name, modes.omega_rad_s / (2 * math.pi), tuple(labels), rigid, damping,
+                         aircraft.k_red, ga.Q_hh, aircraft.reference_chord_m, aircraft.mach,
+                         tuple(n for n, _ in b.hubs), hub_shapes, gyroscopic_matrix(hub_shapes, h), h, text)
+
+
+def gyroscopic_matrix(hub_shapes: np.ndarray, angular_momentum: float) -> np.ndarray:
+    """Σ_hubs Φᵀ G Φ with G[θ, ψ] = h, G[ψ, θ] = −h (hub frame): the rotors' moments on the nacelles,
+    M_θ = −h ψ̇ and M_ψ = h θ̇, moved to the left-hand side as damping."""
+    G = np.zeros((6, 6))
+    G[4, 5], G[5, 4] = angular_momentum, -angular_momentum
+    return sum(p.T @ G @ p for p in hub_shapes)
+
+
+def _label_modes(b: _Builder, modes) -> tuple[list[str], np.ndarray]:
+    """Rigid-body modes, then each elastic mode named by where its strain energy sits (wing bending
+    or torsion, fuselage, tails, engine mount pitch or yaw) and by symmetry about y = 0."""
+    # strain energy per element, grouped
+    energy_names = []
+    blocks = []
+    pair_group = {}
+    for group, pairs in b.groups.items():
+        for p in pairs:
+            pair_group[p] = group
+    for a, c, block in b.model.stiffness_blocks:
+        group = pair_group.get((a, c))
+        if group is None:  # a spring
+            energy_names.append("mount")
+        else:
+            energy_names.append(group)
+        blocks.append((a, c, block))
+    labels, rigid = [], []
+    wing_R = [i for i, n in enumerate(b.model.names) if n.startswith("wingR")]
+    wing_L = [i for i, n in enumerate(b.model.names) if n.startswith("wingL")]
+    counts = {}
+    for j, omega in enumerate(modes.omega_rad_s):
+        if omega < 2 * math.pi * 0.05:
+            rigid.append(True)
+            labels.append(f"rigid {j + 1}")
+            continue
+        rigid.append(False)
+        phi = modes.shapes[:, j]
+        energy = {}
+        for name, (a, c, block) in zip(energy_names, blocks):
+            idx = np.r_[6 * a:6 * a + 6, 6 * c:6 * c + 6]
+            u = phi[idx]
+            e = 0.5 * u @ block @ u
+            if name == "mount":
+                d = u[6:] - u[:6]
+                energy["engine pitch"] = energy.get("engine pitch", 0.0) + 0.5 * block[4, 4] * d[4] ** 2
+                energy["engine yaw"] = energy.get("engine yaw", 0.0) + 0.5 * block[5, 5] * d[5] ** 2
+            else:
+                energy[name] = energy.get(name, 0.0) + e
+        main = max(energy, key=energy.get)
+        if main == "wing":
+            # bending or torsion: the wing's rotation about its span against its vertical motion
+            z = np.array([phi[6 * i + 2] for i in wing_R])
+            tw = np.array([phi[6 * i + 4] for i in wing_R])
+            main = "wing torsion" if np.max(np.abs(tw)) * 2.0 > np.max(np.abs(z)) else "wing bending"
+        zR = np.array([phi[6 * i + 2] for i in wing_R])
+        zL = np.array([phi[6 * i + 2] for i in wing_L])
+        yR = np.array([phi[6 * i + 1] for i in wing_R])
+        yL = np.array([phi[6 * i + 1] for i in wing_L])
+        sym = np.sum(zR * zL) - np.sum(yR * yL)
+        kind = "sym" if sym >= 0 else "antisym"
+        key = f"{kind} {main}"
+        counts[key] = counts.get(key, 0) + 1
+        labels.append(f"{key} {counts[key]}")
+    return labels, np.array(rigid)

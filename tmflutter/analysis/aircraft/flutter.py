@@ -1,0 +1,153 @@
+"""p-k flutter sweep of an aircraft in modal coordinates with the identified propellers on its hubs
+(SPEC §1, §6.2): [p² M + p (D + G) + K] q = q∞ Q_gen(k) q + Σ_hubs Φ_hubᵀ H(iω, V) Φ_hub q."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ...aircraft_model import AircraftModel
+from ...conventions import finite_or_none, spin_sign, whirl_sense
+from ...errors import InputError
+from ...transfer_matrix import TransferMatrix
+from ..flutter import AerodynamicLoads, FlutterSweep, FrequencyTable, ReducedFrequencyTable, pk_sweep
+
+
+class PropellerCoupling:
+    """Σ_hubs Φ_hubᵀ H(iω, V) Φ_hub of the identified propeller (aerodynamic only: the rotors'
+    inertia and gyroscopics are in the aircraft model).  H is cubic in airspeed between the identified operating points (a cubic
+    spline is linear in its data: the generalized tables of the operating points are built once and
+    combined with the spline's weights at V)."""
+
+    def __init__(self, model: AircraftModel, tm: TransferMatrix, allow_extrapolation: bool = False):
+        if tm.n_operating_points < 2:
+            raise InputError("coupling the aircraft needs a transfer matrix at two or more airspeeds")
+        order = np.argsort(tm.airspeed_m_s)
+        self.V = np.asarray(tm.airspeed_m_s)[order]
+        if np.any(np.diff(self.V) <= 0):
+            raise InputError("the transfer-matrix file holds the same airspeed twice")
+        phi = model.hub_shapes  # (n_hubs, 6, n)
+        # H splined per operating point at the hub (6 × 6); projected on the modes after evaluation
+        tables = [FrequencyTable(tm.omega_rad_s, tm.H[k]) for k in order]
+        self.tables = tables
+        self.omega_max = tables[0].omega_max
+        n_op = len(self.V)
+        self._weights = CubicSpline(self.V, np.eye(n_op), axis=0) if n_op >= 4 else None
+        self.allow = allow_extrapolation
+        h = spin_sign(tm.rotation) * tm.polar_inertia_kg_m2 * np.asarray(tm.rotor_speed_rad_s)
+        if np.any(np.abs(h - model.rotor_angular_momentum) > 0.02 * abs(model.rotor_angular_momentum)):
+            raise InputError(f"the propeller's rotor (σ I_x Ω = {h[0]:.5g} kg m²/s) is not the one the aircraft model "
+                             f"was built with ({model.rotor_angular_momentum:.5g}): rebuild the model for this propeller")
+        self.phi = phi
+
+    def check(self, V: float) -> None:
+        if not self.allow and not (self.V[0] - 1e-9 <= V <= self.V[-1] + 1e-9):
+            raise InputError(f"airspeed {V:.4g} m/s is outside the identified range {self.V[0]:.4g}–{self.V[-1]:.4g} "
+                             "m/s of the transfer matrix (allow extrapolation explicitly to go on)")
+
+    def weights(self, V: float) -> np.ndarray:
+        self.check(V)
+        if self._weights is not None:
+            return self._weights(V)
+        return np.array([np.interp(V, self.V, row) for row in np.eye(len(self.V))])  # too few points: linear
+
+    def loads(self, V: float) -> "_WeightedTables":
+        return _WeightedTables(self.tables, self.weights(V), self.omega_max, self.phi)
+
+
+
+class _WeightedTables:
+    """H at one airspeed from the operating points' tables, projected on the modes at the hubs."""
+
+    def __init__(self, tables, weights, omega_max, phi):
+        self.tables, self.w, self.omega_max, self.phi = tables, weights, omega_max, phi
+        self.phi_t = np.swapaxes(phi, 1, 2)
+
+    def _project(self, H):
+        return sum(pt @ H @ p for pt, p in zip(self.phi_t, self.phi))
+
+    def stiffness_part(self, omega):
+        return self._project(sum(w * t.stiffness_part(omega) for w, t in zip(self.w, self.tables) if w != 0.0))
+
+    def damping_part(self, omega):
+        return self._project(sum(w * t.damping_part(omega) for w, t in zip(self.w, self.tables) if w != 0.0))
+
+
+def hub_whirl(model: AircraftModel, vector: np.ndarray) -> list[str | None]:
+    """Whirl direction of a mode shape at each hub: the sense in which the hub's axis circles
+    (hub pitch θ, yaw ψ), against the rotor's; None where the hub does not move."""
+    spin = np.sign(model.rotor_angular_momentum)
+    out = []
+    for phi in model.hub_shapes:
+        x = phi @ vector
+        theta, psi = x[4], x[5]
+        still = abs(theta) + abs(psi) < 1e-9 * max(np.abs(vector).max(), 1e-300)
+        out.append(None if still else whirl_sense(theta, psi, spin)[()])
+    return out
+
+
+@dataclass(frozen=True)
+class AircraftFlutter:
+    """A p-k sweep of the aircraft: the sweep of its elastic modes and the flutter point, with the
+    whirl direction of the critical mode at each hub."""
+
+    sweep: FlutterSweep
+    V_F_m_s: float
+    flutter_frequency_hz: float
+    critical_label: str | None
+    propeller: str | None
+    critical_whirl: tuple = ()
+
+    def to_dict(self) -> dict:
+        out = {"V_F_m_s": finite_or_none(self.V_F_m_s),
+               "flutter_frequency_hz": finite_or_none(self.flutter_frequency_hz),
+               "label": self.critical_label, "propeller": self.propeller,
+               "critical_whirl": list(self.critical_whirl), "modes": []}
+        if math.isfinite(self.V_F_m_s):
+            i = int(np.argmin(np.abs(self.sweep.airspeed_m_s - self.V_F_m_s)))
+            for j, label in enumerate(self.sweep.labels):
+                out["modes"].append({"label": label, "frequency_hz": float(self.sweep.frequency_hz[i, j]),
+                                     "damping_ratio": float(self.sweep.damping_ratio[i, j]), "whirl": None})
+        return out
+
+    def plot(self, axes=None):
+        from ...present.plots import plot_vg
+        return plot_vg(self, axes=axes)
+
+
+def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatrix | None = None,
+                     density_kg_m3: float | None = None, allow_extrapolation: bool = False) -> AircraftFlutter:
+    """p-k sweep of the aircraft's elastic modes over ``speeds`` [m/s], with the identified
+    propellers on both hubs (or without, ``tm=None``); the flutter speed is the lowest zero crossing
+    of an elastic mode's damping."""
+    speeds = np.asarray(speeds, dtype=float)
+    if density_kg_m3 is None:
+        density_kg_m3 = float(tm.density_kg_m3[0]) if tm is not None else 1.225
+    coupling = PropellerCoupling(model, tm, allow_extrapolation) if tm is not None else None
+    if coupling is not None:
+        for V in (speeds[0], speeds[-1]):
+            coupling.check(V)
+    elastic = ~np.asarray(model.rigid)
+    omega = model.omega_rad_s
+    n = model.n_modes
+    M = np.eye(n)
+    K = np.diag(np.where(elastic, omega**2, 0.0))
+    D = np.diag(2 * model.damping_ratio * omega)
+    surfaces = ReducedFrequencyTable(model.surfaces())
+
+    def loads_at(V):
+        return AerodynamicLoads(surfaces, density_kg_m3, V, coupling.loads(V) if coupling else None)
+
+    sweep = pk_sweep(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic],
+                     labels=[lab for lab, e in zip(model.labels, elastic) if e], C_start=D)
+    V_F, f_F, j = sweep.flutter_point()
+    whirl = ()
+    if j is not None:
+        i = int(np.argmin(np.abs(speeds - V_F)))
+        whirl = tuple(hub_whirl(model, sweep.vectors[i, :, j]))
+    return AircraftFlutter(sweep, V_F, f_F, sweep.labels[j] if j is not None else None,
+                           tm.label if tm is not None else None,
+                           whirl)

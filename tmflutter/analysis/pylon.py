@@ -1,0 +1,257 @@
+"""The simplified 2-DOF pylon model (SPEC §6.1): stability map over the support frequencies, ω_stab.
+
+A rigid nacelle pitches (θ) and yaws (ψ) on springs about a pivot a behind the rotor plane.  The
+hub then moves by x_hub = T q with q = [θ, ψ]:
+
+    z_hub = −a θ,   y_hub = +a ψ,   θ_hub = θ,   ψ_hub = ψ,
+
+and the propeller's hub loads act on the pivot through Tᵀ (M_θ = My − a Fz, M_ψ = Mz + a Fy), so
+the generalized aerodynamic matrix is Q(iω) = Tᵀ H(iω) T.  The rotor's angular momentum
+h = I_x σΩ e_x adds the gyroscopic moments M_θ = −σ I_x Ω ψ̇, M_ψ = +σ I_x Ω θ̇ (σ = −1 for a
+clockwise rotor).  The equation [p² I + p (C + G) + K − Q] q = 0 is solved by ``flutter.pk_solve``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..conventions import finite_or_none, spin_sign, whirl_sense
+from ..errors import InputError
+from ..inputs.pylon import PylonModel
+from ..transfer_matrix import TransferMatrix
+from ..units import HZ_TO_RAD_S
+from .flutter import FrequencyTable, PKResult, pk_solve, quadratic_eigenvalues
+
+
+def hub_motion(pivot_distance_m: float) -> np.ndarray:
+    """T (6, 2): hub motion [x, y, z, φ, θ, ψ] per unit pivot rotation [θ, ψ]."""
+    a = pivot_distance_m
+    T = np.zeros((6, 2))
+    T[2, 0], T[4, 0] = -a, 1.0
+    T[1, 1], T[5, 1] = a, 1.0
+    return T
+
+
+def generalized_aero(tm: TransferMatrix, pivot_distance_m: float, op: int = 0) -> FrequencyTable:
+    """Q(iω) = Tᵀ H(iω) T on the base frequencies of the file, (n_freq, 2, 2) [N m/rad]."""
+    T = hub_motion(pivot_distance_m)
+    return FrequencyTable(tm.omega_rad_s, np.einsum("ia,fij,jb->fab", T, tm.H[op], T))
+
+
+def gyroscopic(tm: TransferMatrix, op: int = 0) -> np.ndarray:
+    """G (2, 2) with the rotor's gyroscopic moments −G q̇ on the left-hand side: M_θ = −σ I_x Ω ψ̇,
+    M_ψ = σ I_x Ω θ̇."""
+    h = spin_sign(tm.rotation) * tm.polar_inertia_kg_m2 * tm.rotor_speed_rad_s[op]
+    return np.array([[0.0, h], [-h, 0.0]])
+
+
+# A root counts as static (real) below this |Im p|/|p|, and as unstable above this Re p/|p|: the
+# rounding of an undamped system leaves Re p ≈ 1e-38 that must not read as flutter.
+STATIC_TOLERANCE = 1e-9
+UNSTABLE_TOLERANCE = 1e-9
+
+
+def whirl_direction(p: np.ndarray, vectors: np.ndarray, rotation: str) -> np.ndarray:
+    """'forward', 'backward' or None (a static root) per root p (..., m) and mode shape [θ, ψ]
+    (..., 2, m): the sense in which the hub circles in the y–z plane (y = aψ, z = −aθ), compared
+    with the rotor's."""
+    out = whirl_sense(vectors[..., 0, :], vectors[..., 1, :], spin_sign(rotation))
+    out[np.abs(p.imag) <= STATIC_TOLERANCE * np.abs(p)] = None
+    return out
+
+
+def vacuum_whirl_frequencies(model: PylonModel, tm: TransferMatrix, K: np.ndarray, op: int = 0) -> np.ndarray:
+    """Undamped whirl frequencies [rad/s] (..., 2) of the gyroscopic pylon without air, backward then
+    forward: I_θ I_ψ ω⁴ − (I_θ K_ψ + I_ψ K_θ + h²) ω² + K_θ K_ψ = 0 with h = I_x Ω."""
+    i1, i2 = model.pitch_inertia_kg_m2, model.yaw_inertia_kg_m2
+    h = tm.polar_inertia_kg_m2 * tm.rotor_speed_rad_s[op]
+    k1, k2 = K[..., 0, 0], K[..., 1, 1]
+    b = i1 * k2 + i2 * k1 + h * h
+    root = np.sqrt(np.maximum(b * b - 4 * i1 * i2 * k1 * k2, 0.0))
+    return np.sqrt(np.stack([(b - root) / (2 * i1 * i2), (b + root) / (2 * i1 * i2)], axis=-1))
+
+
+@dataclass(frozen=True)
+class PylonModes:
+    """p-k roots of the pylon at one or many support points.
+
+    Parameters
+    ----------
+    result : PKResult
+        Roots (..., 2) and shapes of the two tracked modes.
+    whirl : (..., 2) object
+        'forward', 'backward' or None (static root).
+    static_roots : (..., 4) complex
+        All roots of the problem at ω = 0, where the p-k equation holds for real roots exactly.
+    """
+
+    result: PKResult
+    whirl: np.ndarray
+    static_roots: np.ndarray
+
+    def _unstable_roots(self):
+        p = self.result.p
+        return p.real > UNSTABLE_TOLERANCE * np.abs(p)
+
+    @property
+    def flutter(self) -> np.ndarray:
+        """An oscillatory root in the right half plane, (...,) bool."""
+        p = self.result.p
+        oscillatory = np.abs(p.imag) > STATIC_TOLERANCE * np.abs(p)
+        return np.any(self._unstable_roots() & oscillatory, axis=-1)
+
+    @property
+    def divergent(self) -> np.ndarray:
+        """Static divergence: a positive real root, (...,) bool."""
+        s = self.static_roots
+        real = np.abs(s.imag) <= STATIC_TOLERANCE * np.abs(s)
+        static = np.any(real & (s.real > UNSTABLE_TOLERANCE * np.abs(s)), axis=-1)
+        p = self.result.p
+        tracked = np.any(self._unstable_roots() & (np.abs(p.imag) <= STATIC_TOLERANCE * np.abs(p)), axis=-1)
+        return static | tracked
+
+    @property
+    def unstable(self) -> np.ndarray:
+        return self.flutter | self.divergent
+
+    def to_dict(self, index=()) -> dict:
+        r = self.result
+        modes = []
+        for j in range(r.p.shape[-1]):
+            p = complex(r.p[index + (j,)])
+            kind = self.whirl[index + (j,)]
+            modes.append({"frequency_hz": abs(p.imag) / HZ_TO_RAD_S, "damping_ratio": -p.real / abs(p) if p else 0.0,
+                          "whirl": kind, "label": f"{kind} whirl" if kind else "static",
+                          "p": [p.real, p.imag], "converged": bool(r.converged[index + (j,)])})
+        return {"modes": sorted(modes, key=lambda m: m["frequency_hz"]),
+                "static_divergence": bool(self.divergent[index])}
+
+
+def pylon_modes(tm: TransferMatrix, model: PylonModel, f_pitch_hz, f_yaw_hz, op: int = 0,
+                aero: bool = True) -> PylonModes:
+    """Whirl modes at support frequencies (arrays broadcast against each other) [Hz]."""
+    K = model.stiffness(f_pitch_hz, f_yaw_hz)
+    M = np.broadcast_to(model.inertia, K.shape)
+    C = model.damping(K) + gyroscopic(tm, op)
+    start = 1j * vacuum_whirl_frequencies(model, tm, K, op)
+    table = generalized_aero(tm, model.pivot_distance_m, op) if aero else None
+    result = pk_solve(M, C, K, table, start)
+    if table is not None:
+        zero = np.zeros(K.shape[:-2])
+        static, _ = quadratic_eigenvalues(M, C - table.damping_part(zero), K - table.stiffness_part(zero))
+    else:
+        static, _ = quadratic_eigenvalues(M, C, K)
+    return PylonModes(result, whirl_direction(result.p, result.vectors, tm.rotation), static)
+
+
+@dataclass(frozen=True)
+class StabilityVertex:
+    """ω_stab/2π: the largest unstable f on the diagonal f_pitch = f_yaw [Hz] (NaN if none in the
+    map's range), with the whirl direction and frequency [Hz] of the critical mode there."""
+
+    f_stab_hz: float
+    critical_whirl: str | None
+    critical_frequency_hz: float
+
+    @property
+    def omega_stab_rad_s(self) -> float:
+        return HZ_TO_RAD_S * self.f_stab_hz
+
+
+@dataclass(frozen=True)
+class StabilityMap:
+    """Stability over the support-frequency plane.
+
+    Parameters
+    ----------
+    f_pitch_hz, f_yaw_hz : (n,) float
+    damping_ratio : (n_yaw, n_pitch) float
+        Least damping ratio of the two whirl modes.
+    flutter, divergence : (n_yaw, n_pitch) bool
+    vertex : StabilityVertex
+    label : str
+        Name of the transfer-matrix configuration and operating point.
+    """
+
+    f_pitch_hz: np.ndarray
+    f_yaw_hz: np.ndarray
+    damping_ratio: np.ndarray
+    flutter: np.ndarray
+    divergence: np.ndarray
+    vertex: StabilityVertex
+    label: str = ""
+
+    @property
+    def f_stab_hz(self) -> float:
+        return self.vertex.f_stab_hz
+
+    @property
+    def omega_stab_rad_s(self) -> float:
+        return self.vertex.omega_stab_rad_s
+
+    @property
+    def critical_whirl(self) -> str | None:
+        return self.vertex.critical_whirl
+
+    @property
+    def critical_frequency_hz(self) -> float:
+        return self.vertex.critical_frequency_hz
+
+    def to_dict(self) -> dict:
+        return {"omega_stab_rad_s": finite_or_none(self.omega_stab_rad_s),
+                "f_stab_hz": finite_or_none(self.f_stab_hz), "critical_whirl": self.critical_whirl,
+                "critical_frequency_hz": finite_or_none(self.critical_frequency_hz),
+                "map": {"f_min_hz": float(self.f_pitch_hz[0]), "f_max_hz": float(self.f_pitch_hz[-1]),
+                        "n_points": len(self.f_pitch_hz),
+                        "unstable_fraction": float(np.mean(self.flutter | self.divergence)),
+                        "divergence_fraction": float(np.mean(self.divergence))}}
+
+    def plot(self, ax=None, overlay=()):
+        from ..present.plots import plot_stability_map
+        return plot_stability_map(self, ax=ax, overlay=overlay)
+
+
+def find_f_stab(tm: TransferMatrix, model: PylonModel, op: int = 0, rel_tol: float = 1e-4) -> StabilityVertex:
+    """ω_stab/2π: the largest unstable f on the diagonal f_pitch = f_yaw, by a scan at twice the
+    map's resolution and bisection to ``rel_tol``, with the critical mode's whirl and frequency."""
+    grid = model.grid
+    f = np.linspace(grid.f_min_hz, grid.f_max_hz, 2 * grid.n_points)
+    unstable = pylon_modes(tm, model, f, f, op).unstable
+    if not np.any(unstable):
+        return StabilityVertex(math.nan, None, math.nan)
+    top = int(np.flatnonzero(unstable)[-1])
+    if top == len(f) - 1:
+        raise InputError(f"{tm.label} is still unstable at the top of "
+                         f"the pylon map ({grid.f_max_hz:g} Hz): raise f_max_hz in the [map] table")
+    lo, hi = f[top], f[top + 1]
+    while hi - lo > rel_tol * lo * 0.5:
+        mid = 0.5 * (lo + hi)
+        if pylon_modes(tm, model, np.array([mid]), np.array([mid]), op).unstable[0]:
+            lo = mid
+        else:
+            hi = mid
+    modes = pylon_modes(tm, model, np.array([lo]), np.array([lo]), op)
+    critical = int(np.argmax(modes.result.p[0].real / np.abs(modes.result.p[0])))
+    return StabilityVertex(float(lo), modes.whirl[0, critical], float(modes.result.frequency_hz[0, critical]))
+
+
+def stability_map(tm: TransferMatrix, model: PylonModel, op: int = 0) -> StabilityMap:
+    """The stability map on the model's grid (vectorized) and its vertex ω_stab."""
+    f = model.grid.frequencies_hz
+    fp, fy = np.meshgrid(f, f)  # rows: yaw, columns: pitch
+    modes = pylon_modes(tm, model, fp, fy, op)
+    label = f"{tm.label} at {tm.airspeed_m_s[op]:.4g} m/s"
+    return StabilityMap(f, f, np.min(modes.result.damping_ratio, axis=-1), modes.flutter, modes.divergent,
+                        find_f_stab(tm, model, op), label)
+
+
+def relative_change(value: float, reference: float) -> float:
+    """(value − reference)/reference: Δω_stab (SPEC §6.1, positive meaning less stable) and, in the
+    sensitivity study, the change of a derivative (positive: larger magnitude, same sign); NaN
+    where either is missing or the reference is zero."""
+    if not (math.isfinite(value) and math.isfinite(reference)) or reference == 0.0:
+        return math.nan
+    return (value - reference) / reference

@@ -1,0 +1,51 @@
+"""Frames, signs and names that every stage shares (SPEC §2 and §8), each written once.
+
+Hub frame: x forward (against the free stream), y right, z down.  Hub motion is
+[x, y, z, φ, θ, ψ], the loads that the propeller exerts on the nacelle [Fx, Fy, Fz, Mx, My, Mz].
+A rotor turning clockwise seen from the front has the spin vector −Ω e_x.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+DOF_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+LOAD_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+ROTATIONS = ("clockwise", "counterclockwise")
+
+
+def spin_sign(rotation: str) -> float:
+    """Sign σ of the spin vector along the hub x axis: −1 for a rotor turning clockwise seen from
+    the front, +1 for counterclockwise."""
+    return -1.0 if rotation == "clockwise" else 1.0
+
+
+def whirl_sense(theta, psi, spin: float) -> np.ndarray:
+    """'forward' or 'backward' per complex amplitude of hub pitch θ and yaw ψ (arrays broadcast),
+    None where the hub does not circle: the sense in which the hub's axis circles in the y–z plane
+    (y ∝ ψ, z ∝ −θ), against the rotor's spin sign ``spin`` (``spin_sign``).  ⟨y ż − z ẏ⟩ ∝
+    Im(Y conj Z) is the circling about +x."""
+    sense = np.sign(np.imag(np.asarray(psi) * np.conj(-np.asarray(theta))))
+    out = np.where(sense == spin, "forward", "backward").astype(object)
+    out[sense == 0] = None
+    return out
+
+
+def configuration_label(propeller: str, variant: str, blades: str, aero_model: str) -> str:
+    """The name of a propeller configuration in messages and plots, e.g. ``g5/nominal/rigid/unsteady``."""
+    return f"{propeller}/{variant}/{blades}/{aero_model}"
+
+
+def root_frequency_hz(p: np.ndarray) -> np.ndarray:
+    """Frequency |Im p|/2π of roots p [Hz]."""
+    return np.abs(p.imag) / (2 * np.pi)
+
+
+def root_damping_ratio(p: np.ndarray) -> np.ndarray:
+    """Damping ratio −Re p/|p| of roots p (positive: stable; SPEC §8)."""
+    return -p.real / np.maximum(np.abs(p), 1e-300)
+
+
+def finite_or_none(x: float) -> float | None:
+    """``x`` as a float for a JSON report, or None where it is nan or infinite (no root, no vertex)."""
+    return float(x) if np.isfinite(x) else None

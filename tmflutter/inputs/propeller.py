@@ -1,0 +1,450 @@
+"""Validated, frozen input data of a propeller: blade, airfoil, hub, operating point.
+
+Everything is built from TOML through one ``from_dict`` per class. Every field is checked in
+``__post_init__`` and a bad field is named in the error, together with the file it came from.
+SI units and radians inside; a TOML field in other units carries the unit in its name
+(``rotor_speed_rpm``, ``offset_deg``) and is converted here, once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..conventions import ROTATIONS, spin_sign
+from ..errors import InputError
+from ..io.files import read_toml
+from ..io.shipped import locate
+from ..units import DEG_TO_RAD, rad_s_to_rpm, rpm_to_rad_s
+from .settings import IdentificationSettings, TrimSettings
+from .toml import NAME_PATTERN, TomlTable, check_finite, check_positive, name_errors_by_file
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A radial distribution X(r), piecewise linear between stations.
+
+    Parameters
+    ----------
+    r_m : tuple of float
+        Radial stations [m], strictly increasing.
+    values : tuple of float
+        Values at the stations, in the unit of the quantity.
+    """
+
+    r_m: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def __post_init__(self):
+        if len(self.r_m) < 2 or len(self.r_m) != len(self.values):
+            raise InputError("a radial distribution needs at least two stations and one value per station")
+        if not all(math.isfinite(v) for v in self.r_m + self.values):
+            raise InputError("a radial distribution must hold finite numbers")
+        if any(b <= a for a, b in zip(self.r_m, self.r_m[1:])):
+            raise InputError("radial stations must be strictly increasing")
+
+    def __call__(self, r: np.ndarray | float) -> np.ndarray:
+        """Value at radius ``r`` [m]; outside the stations the end segments are extended."""
+        r = np.asarray(r, dtype=float)
+        x, y = np.asarray(self.r_m), np.asarray(self.values)
+        inner = np.interp(r, x, y)
+        lo = y[0] + (r - x[0]) * (y[1] - y[0]) / (x[1] - x[0])
+        hi = y[-1] + (r - x[-1]) * (y[-1] - y[-2]) / (x[-1] - x[-2])
+        return np.where(r < x[0], lo, np.where(r > x[-1], hi, inner))
+
+    def scaled(self, factor: float) -> "Distribution":
+        return Distribution(self.r_m, tuple(v * factor for v in self.values))
+
+    @classmethod
+    def from_value(cls, parent: "TomlTable", key: str, r_root: float, r_tip: float) -> "Distribution":
+        """Field ``key`` of table ``parent``: either ``{root = a, tip = b}`` (linear from the blade
+        root to the tip) or ``{r_m = [...], values = [...]}``."""
+        t = parent.table(key)
+        where = t.where
+        if "root" in t.data or "tip" in t.data:
+            root, tip = t.number("root"), t.number("tip")
+            t.finish()
+            try:
+                return cls((r_root, r_tip), (root, tip))
+            except InputError as exc:
+                raise InputError(f"{where}: {exc}") from None
+        r = t.raw("r_m")
+        v = t.raw("values")
+        t.finish()
+        if not (isinstance(r, list) and isinstance(v, list)):
+            raise InputError(f"{where} needs 'root' and 'tip', or lists 'r_m' and 'values'")
+        try:
+            return cls(tuple(float(x) for x in r), tuple(float(x) for x in v))
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: 'r_m' and 'values' must be lists of numbers") from None
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+
+
+@dataclass(frozen=True)
+class Airfoil:
+    """Linear section polar: CL = CL0 + CLa α, CM(c/4) = CMa α, CD = CD0.
+
+    Each coefficient may carry a radial gradient g so that X(r) = X + 2 (r/R − 0.5) g.
+    """
+
+    CLa_per_rad: float
+    CL0: float = 0.0
+    CMa_per_rad: float = 0.0
+    CD0: float = 0.0
+    CLa_gradient: float = 0.0
+    CL0_gradient: float = 0.0
+    CMa_gradient: float = 0.0
+    CD0_gradient: float = 0.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            check_finite(getattr(self, f.name), f"airfoil {f.name}")
+
+    def coefficients(self, r: np.ndarray, radius: float) -> dict[str, np.ndarray]:
+        """The four polar coefficients at radii ``r`` [m] of a propeller of radius ``radius`` [m]."""
+        shape = 2.0 * (np.asarray(r) / radius - 0.5)
+        return {
+            "CL0": self.CL0 + shape * self.CL0_gradient,
+            "CLa": self.CLa_per_rad + shape * self.CLa_gradient,
+            "CMa": self.CMa_per_rad + shape * self.CMa_gradient,
+            "CD0": self.CD0 + shape * self.CD0_gradient,
+        }
+
+    @classmethod
+    def from_dict(cls, t: TomlTable) -> "Airfoil":
+        out = cls(
+            CLa_per_rad=t.number("CLa_per_rad"),
+            CL0=t.number("CL0", 0.0),
+            CMa_per_rad=t.number("CMa_per_rad", 0.0),
+            CD0=t.number("CD0", 0.0),
+            CLa_gradient=t.number("CLa_gradient", 0.0),
+            CL0_gradient=t.number("CL0_gradient", 0.0),
+            CMa_gradient=t.number("CMa_gradient", 0.0),
+            CD0_gradient=t.number("CD0_gradient", 0.0),
+        )
+        t.finish()
+        return out
+
+
+@dataclass(frozen=True)
+class Twist:
+    """Unpitched blade twist θ_tw(r) = atan(V_design / (Ω_design r)) + offset [rad]."""
+
+    design_airspeed_m_s: float
+    design_rotor_speed_rad_s: float
+    offset_rad: float
+
+    def __post_init__(self):
+        check_positive(self.design_airspeed_m_s, "twist design_airspeed_m_s")
+        if not (math.isfinite(self.design_rotor_speed_rad_s) and self.design_rotor_speed_rad_s > 0.0):
+            raise InputError(f"twist design_rotor_speed_rpm must be positive and finite, got "
+                             f"{rad_s_to_rpm(self.design_rotor_speed_rad_s):.6g}")
+        check_finite(self.offset_rad, "twist offset_deg")
+
+    def __call__(self, r: np.ndarray) -> np.ndarray:
+        return np.arctan(self.design_airspeed_m_s / (self.design_rotor_speed_rad_s * np.asarray(r))) + self.offset_rad
+
+    @classmethod
+    def from_dict(cls, t: TomlTable) -> "Twist":
+        out = cls(
+            design_airspeed_m_s=t.number("design_airspeed_m_s"),
+            design_rotor_speed_rad_s=rpm_to_rad_s(t.number("design_rotor_speed_rpm")),
+            offset_rad=t.number("offset_deg") * DEG_TO_RAD,
+        )
+        t.finish()
+        return out
+
+
+@dataclass(frozen=True)
+class BladeElastic:
+    """Stiffness of the elastic blade and how it is discretized.
+
+    Parameters
+    ----------
+    EI_oop_N_m2, EI_ip_N_m2, GJ_N_m2 : Distribution
+        Out-of-plane and in-plane bending stiffness and torsional stiffness [N m²].  The bending
+        directions are the blade's before the collective (SPEC §4): they turn with the collective,
+        not with the twist.
+    n_segments : int
+        Rigid segments per blade, each on an out-of-plane, an in-plane and a torsion hinge.
+    damping_time_s : float
+        Stiffness-proportional damping β: every blade hinge gets damping β·k [s].  It keeps the
+        explicit spring integration stable for time steps up to about 2β.
+    """
+
+    EI_oop_N_m2: Distribution
+    EI_ip_N_m2: Distribution
+    GJ_N_m2: Distribution
+    n_segments: int = 10
+    damping_time_s: float = 5e-5
+
+    def __post_init__(self):
+        if not (isinstance(self.n_segments, int) and 2 <= self.n_segments <= 60):
+            raise InputError(f"blade.elastic n_segments must be an integer from 2 to 60, got {self.n_segments}")
+        check_positive(self.damping_time_s, "blade.elastic damping_time_s")
+        if self.damping_time_s > 1e-2:
+            raise InputError("blade.elastic damping_time_s above 0.01 s would damp the blade modes away")
+
+    def scaled(self, parameter: str, factor: float) -> "BladeElastic":
+        name = {"EI_oop": "EI_oop_N_m2", "EI_ip": "EI_ip_N_m2", "GJ": "GJ_N_m2"}[parameter]
+        return replace(self, **{name: getattr(self, name).scaled(factor)})
+
+    @classmethod
+    def from_dict(cls, t: "TomlTable", r_root: float, r_tip: float) -> "BladeElastic":
+        d = cls.__dataclass_fields__
+        out = cls(
+            EI_oop_N_m2=Distribution.from_value(t, "EI_oop_N_m2", r_root, r_tip),
+            EI_ip_N_m2=Distribution.from_value(t, "EI_ip_N_m2", r_root, r_tip),
+            GJ_N_m2=Distribution.from_value(t, "GJ_N_m2", r_root, r_tip),
+            n_segments=t.integer("n_segments", d["n_segments"].default),
+            damping_time_s=t.number("damping_time_s", d["damping_time_s"].default),
+        )
+        t.finish()
+        return out
+
+
+@dataclass(frozen=True)
+class Blade:
+    """Geometry and mass of one blade (rigid data; the elastic data arrive with elastic blades).
+
+    Parameters
+    ----------
+    root_radius_m : float
+        Start of the aerodynamic and elastic blade [m]; inside it the hub is rigid.
+    chord_m : Distribution
+        Chord [m].
+    mass_per_length_kg_m : Distribution
+        Mass per unit span [kg/m], on the quarter-chord (elastic and mass) axis.
+    twist : Twist
+        Unpitched twist.
+    n_sections : int
+        Aerodynamic strips per blade, of equal width.
+    torsion_radius_of_gyration_over_chord : float
+        Section mass radius of gyration about the quarter-chord axis, over the chord [-].
+    sweep_m : float
+        Chordwise offset coefficient s: each section's aerodynamic points move s (r/R)² toward
+        the trailing edge [m].
+    elastic : BladeElastic or None
+        Stiffness data for the elastic blade model.
+    """
+
+    root_radius_m: float
+    chord_m: Distribution
+    mass_per_length_kg_m: Distribution
+    twist: Twist
+    n_sections: int = 20
+    torsion_radius_of_gyration_over_chord: float = 0.25
+    sweep_m: float = 0.0
+    elastic: BladeElastic | None = None
+
+    def __post_init__(self):
+        check_positive(self.root_radius_m, "blade root_radius_m")
+        if not (isinstance(self.n_sections, int) and 4 <= self.n_sections <= 400):
+            raise InputError(f"blade n_sections must be an integer between 4 and 400, got {self.n_sections}")
+        check_positive(self.torsion_radius_of_gyration_over_chord, "blade torsion_radius_of_gyration_over_chord")
+        if self.torsion_radius_of_gyration_over_chord > 1.0:
+            raise InputError("blade torsion_radius_of_gyration_over_chord must not exceed 1")
+        check_finite(self.sweep_m, "blade sweep_m")
+
+    @classmethod
+    def from_dict(cls, t: TomlTable, radius: float) -> "Blade":
+        root = t.number("root_radius_m")
+        if not root < radius:
+            raise InputError(f"propeller radius_m ({radius}) must exceed the blade root_radius_m ({root})")
+        out = cls(
+            root_radius_m=root,
+            chord_m=Distribution.from_value(t, "chord_m", root, radius),
+            mass_per_length_kg_m=Distribution.from_value(t, "mass_per_length_kg_m", root, radius),
+            twist=Twist.from_dict(t.table("twist")),
+            n_sections=t.integer("n_sections", 20),
+            torsion_radius_of_gyration_over_chord=t.number("torsion_radius_of_gyration_over_chord", 0.25),
+            sweep_m=t.number("sweep_m", 0.0),
+            elastic=BladeElastic.from_dict(t.table("elastic"), root, radius) if "elastic" in t.data else None,
+        )
+        t.used.add("elastic")
+        t.finish()
+        return out
+
+
+@dataclass(frozen=True)
+class Hub:
+    """Rigid hub inside the blade root: mass [kg], polar and diametral inertia [kg m²]."""
+
+    mass_kg: float
+    polar_inertia_kg_m2: float
+    diametral_inertia_kg_m2: float
+
+    def __post_init__(self):
+        check_positive(self.mass_kg, "hub mass_kg")
+        check_positive(self.polar_inertia_kg_m2, "hub polar_inertia_kg_m2")
+        check_positive(self.diametral_inertia_kg_m2, "hub diametral_inertia_kg_m2")
+        if self.polar_inertia_kg_m2 > 2.0 * self.diametral_inertia_kg_m2:
+            raise InputError("hub polar_inertia_kg_m2 must not exceed twice diametral_inertia_kg_m2 "
+                             "(triangle inequality of a rigid body)")
+
+    @classmethod
+    def from_dict(cls, t: TomlTable) -> "Hub":
+        out = cls(t.number("mass_kg"), t.number("polar_inertia_kg_m2"), t.number("diametral_inertia_kg_m2"))
+        t.finish()
+        return out
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Flight condition of the isolated propeller.
+
+    Parameters
+    ----------
+    airspeed_m_s : float
+        True airspeed [m/s].
+    rotor_speed_rad_s : float
+        Rotor speed [rad/s] (magnitude; the sense is the propeller's).
+    density_kg_m3 : float
+        Air density [kg/m³].
+    speed_of_sound_m_s : float
+        Speed of sound [m/s] (stored for reference; strip theory here is incompressible).
+    """
+
+    airspeed_m_s: float
+    rotor_speed_rad_s: float
+    density_kg_m3: float = 1.225
+    speed_of_sound_m_s: float = 340.3
+
+    def __post_init__(self):
+        check_positive(self.airspeed_m_s, "operating point airspeed_m_s")
+        if not (math.isfinite(self.rotor_speed_rad_s) and self.rotor_speed_rad_s > 0.0):
+            raise InputError(f"operating point rotor_speed_rpm must be positive and finite, got "
+                             f"{rad_s_to_rpm(self.rotor_speed_rad_s):.6g}")
+        check_positive(self.density_kg_m3, "operating point density_kg_m3")
+        check_positive(self.speed_of_sound_m_s, "operating point speed_of_sound_m_s")
+
+    @classmethod
+    def from_dict(cls, t: TomlTable) -> "OperatingPoint":
+        out = cls(
+            airspeed_m_s=t.number("airspeed_m_s"),
+            rotor_speed_rad_s=rpm_to_rad_s(t.number("rotor_speed_rpm")),
+            density_kg_m3=t.number("density_kg_m3", 1.225),
+            speed_of_sound_m_s=t.number("speed_of_sound_m_s", 340.3),
+        )
+        t.finish()
+        return out
+
+
+
+@dataclass(frozen=True)
+class Propeller:
+    """An isolated propeller: the input of identification.
+
+    Parameters
+    ----------
+    name : str
+        Short name, e.g. ``"g5"``.
+    n_blades : int
+        Number of blades.
+    rotation : str
+        ``"clockwise"`` or ``"counterclockwise"`` seen from the front.
+    radius_m : float
+        Tip radius R [m].
+    blade, airfoil, hub : Blade, Airfoil, Hub
+    reference : OperatingPoint
+        The reference operating point.
+    variant : str
+        Name of the blade-parameter variant applied (``"nominal"`` if none).
+    """
+
+    name: str
+    n_blades: int
+    rotation: str
+    radius_m: float
+    blade: Blade
+    airfoil: Airfoil
+    hub: Hub
+    reference: OperatingPoint
+    variant: str = "nominal"
+
+    def __post_init__(self):
+        if not NAME_PATTERN.fullmatch(self.name):
+            raise InputError(f"propeller name {self.name!r} must be letters, digits, '_', '-' or '.'")
+        if not NAME_PATTERN.fullmatch(self.variant):
+            raise InputError(f"variant name {self.variant!r} must be letters, digits, '_', '-' or '.'")
+        if not (isinstance(self.n_blades, int) and 2 <= self.n_blades <= 12):
+            raise InputError(f"propeller n_blades must be an integer from 2 to 12, got {self.n_blades}")
+        if self.rotation not in ROTATIONS:
+            raise InputError(f"propeller rotation must be 'clockwise' or 'counterclockwise', got {self.rotation!r}")
+        check_positive(self.radius_m, "propeller radius_m")
+        if self.radius_m <= self.blade.root_radius_m:
+            raise InputError(f"propeller radius_m ({self.radius_m}) must exceed the blade root_radius_m "
+                             f"({self.blade.root_radius_m})")
+        r = np.linspace(self.blade.root_radius_m, self.radius_m, 101)
+        if np.any(self.blade.chord_m(r) <= 0.0):
+            raise InputError("blade chord_m must be positive from the root to the tip")
+        if np.any(self.blade.chord_m(r) > 0.5 * self.radius_m):
+            raise InputError("blade chord_m exceeds half the radius: not a propeller blade")
+        if np.any(self.blade.mass_per_length_kg_m(r) <= 0.0):
+            raise InputError("blade mass_per_length_kg_m must be positive from the root to the tip")
+        coeff = self.airfoil.coefficients(r, self.radius_m)
+        if np.any(coeff["CLa"] <= 0.0):
+            raise InputError("airfoil lift slope CLa must be positive along the whole blade")
+        if np.any(coeff["CLa"] > 4.0 * math.pi):
+            raise InputError("airfoil lift slope CLa exceeds 4π /rad: unphysical")
+        # The SPEC's CD0 gradient variant makes CD0 slightly negative at the root (−0.009); allow
+        # that, refuse what no airfoil does.
+        if np.any(coeff["CD0"] < -0.05) or np.any(coeff["CD0"] > 0.5):
+            raise InputError("airfoil drag CD0 must stay within [-0.05, 0.5] along the blade")
+        if np.any(np.abs(coeff["CL0"]) > 2.0):
+            raise InputError("airfoil |CL0| exceeds 2: unphysical for a linear polar")
+        if np.any(np.abs(coeff["CMa"]) > 2.0 * math.pi):
+            raise InputError("airfoil |CMa| exceeds 2π /rad: unphysical")
+        el = self.blade.elastic
+        if el is not None:
+            for name in ("EI_oop_N_m2", "EI_ip_N_m2", "GJ_N_m2"):
+                if np.any(getattr(el, name)(r) <= 0.0):
+                    raise InputError(f"blade.elastic {name} must be positive from the root to the tip")
+            if el.n_segments > self.blade.n_sections or self.blade.n_sections % el.n_segments:
+                raise InputError(f"blade n_sections ({self.blade.n_sections}) must be a multiple of "
+                                 f"blade.elastic n_segments ({el.n_segments})")
+        if abs(self.blade.sweep_m) > 0.5 * self.radius_m:
+            raise InputError("blade sweep_m exceeds half the radius: unphysical")
+
+    @property
+    def spin_sign(self) -> float:
+        """Sign of the spin vector along the hub x axis: −1 for clockwise seen from the front."""
+        return spin_sign(self.rotation)
+
+    def with_operating_point(self, op: OperatingPoint) -> "Propeller":
+        return replace(self, reference=op)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "input") -> "Propeller":
+        top = TomlTable(data, source)
+        p = top.table("propeller")
+        name, n_blades = p.string("name"), p.integer("n_blades")
+        rotation, radius = p.string("rotation"), p.number("radius_m")
+        p.finish()
+        blade = Blade.from_dict(top.table("blade"), radius)
+        a, h, o = top.table("airfoil"), top.table("hub"), top.table("operating_point")
+        top.used.update({"identification", "trim"})
+        top.finish()
+        return cls(name=name, n_blades=n_blades, rotation=rotation, radius_m=radius, blade=blade,
+                   airfoil=Airfoil.from_dict(a), hub=Hub.from_dict(h), reference=OperatingPoint.from_dict(o))
+
+
+
+def load_propeller(path: str | Path) -> tuple[Propeller, IdentificationSettings]:
+    """Read a propeller TOML file (or a shipped propeller by name, e.g. ``"g5"``): the propeller and
+    its (optional) identification settings."""
+    path = locate(path, "propeller")
+    data = read_toml(path)
+    source = path.name
+    with name_errors_by_file(source):
+        prop = Propeller.from_dict(data, source)
+        top = TomlTable(data, source)
+        trim_t = top.optional_table("trim")
+        ident_t = top.optional_table("identification")
+        settings = IdentificationSettings.from_dict(ident_t, TrimSettings.from_dict(trim_t))
+    return prop, settings
+

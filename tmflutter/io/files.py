@@ -1,0 +1,164 @@
+"""Plain files of the project: atomic writes, text, JSON and TOML, directories, locks.
+
+Every output is written to a temporary name in the target directory and renamed into place, so a
+reader never sees a half-written file and an interrupted write leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import tomllib
+from contextlib import contextmanager
+from pathlib import Path
+
+from ..errors import InputError
+
+
+@contextmanager
+def atomic_path(path: str | Path):
+    """Yield a temporary path next to ``path``; on success rename it to ``path``, else remove it."""
+    path = Path(path)
+    check_writable(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~umask)
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def check_writable(path: str | Path) -> None:
+    """Refuse, before any work, an output path that cannot be written."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not str(path) or not path.name or path.is_dir():
+        raise InputError(f"cannot write {str(path)!r}: not a file name")
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: directory {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"cannot write {path}: directory {folder} is not writable")
+
+
+def write_text(path: str | Path, text: str) -> None:
+    """Write a text file atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+
+def read_text(path: str | Path) -> str:
+    """The text of a file, or an ``InputError`` naming the file."""
+    path = Path(path)
+    try:
+        return path.read_text()
+    except FileNotFoundError:
+        raise InputError(f"file not found: {path}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path} is a directory, not a text file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path} is not a text file") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+
+
+def read_toml(path: str | Path) -> dict:
+    """The parsed TOML file, or an ``InputError`` naming the file and what is wrong with it."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError(f"file not found: {path}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path} is a directory, not a TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path} is not a text file") from None
+
+
+def ensure_directory(path: str | Path) -> Path:
+    """Create ``path`` (and parents) if needed; refuse a path that is a file or not writable."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError(f"cannot use {path} as a directory: a file is in the way") from None
+    except OSError as exc:
+        raise InputError(f"cannot create directory {path}: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK):
+        raise InputError(f"directory {path} is not writable")
+    return path
+
+
+def remove_partial_files(folder: str | Path) -> int:
+    """Remove the temporary files of writes that a killed process left in ``folder``; returns how
+    many (a finished write has renamed its file, so these were never complete)."""
+    n = 0
+    for tmp in Path(folder).glob(".*.part"):
+        try:
+            tmp.unlink()
+            n += 1
+        except FileNotFoundError:
+            pass
+    return n
+
+
+def write_json(path: str | Path, data) -> None:
+    """Write a JSON file atomically."""
+    write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (the identity of a model file in cache keys)."""
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    return h.hexdigest()
+
+
+@contextmanager
+def directory_lock(folder: str | Path):
+    """Hold an exclusive lock on ``folder`` (a ``.tmflutter.lock`` file in it) for one study at a
+    time; refuse at once if another process holds it."""
+    try:
+        import fcntl
+    except ImportError:  # no advisory locks on this platform: go without
+        yield
+        return
+    path = Path(folder) / ".tmflutter.lock"
+    try:
+        handle = open(path, "a")
+    except OSError as exc:
+        raise InputError(f"cannot lock {folder}: {exc.strerror or exc}") from None
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise InputError(f"another tmflutter study is running in {folder}: wait for it or use another "
+                             "directory") from None
+        yield
+    finally:
+        handle.close()

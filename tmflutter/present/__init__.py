@@ -1,0 +1,1 @@
+"""Presentation: plots (drawing only, nothing of the science imported) and progress bars."""

@@ -1,0 +1,322 @@
+"""Report-quality plots.  Each function takes an existing axes (or makes a figure) and returns it.
+
+Drawing only: the results arrive as objects (a transfer matrix, a stability map, a sensitivity
+table, …) and are read through their attributes; nothing of the science is imported here, so the
+results' ``.plot()`` methods can import this module without a cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..io.files import atomic_path
+from ..units import rad_s_to_rpm
+
+# The main aerodynamic entries for whirl flutter: the loads from pitch θ, each with its partner
+# from yaw ψ that an isotropic rotor makes equal (with the sign shown).
+MAIN_ENTRIES = ((1, 4, "Fy/θ", 2, 5, 1.0, "Fz/ψ"), (2, 4, "Fz/θ", 1, 5, -1.0, "−Fy/ψ"),
+                (4, 4, "My/θ", 5, 5, 1.0, "Mz/ψ"), (5, 4, "Mz/θ", 4, 5, -1.0, "−My/ψ"))
+
+
+def plot_transfer_matrix(tm, op: int = 0, entries=None, axes=None, fit_band_hz: float | None = None):
+    """Magnitude and phase of the main entries of H against frequency, normalized to propeller
+    derivative units (forces by q∞S, moments by q∞SD), with the linear fit H0 + iωH1 dashed and
+    the isotropic partner from yaw dotted.  Phase is left out where the entry is negligible.
+
+    Returns the (2, n_entries) array of axes.
+    """
+    entries = entries or MAIN_ENTRIES
+    if axes is None:
+        fig, axes = plt.subplots(2, len(entries), figsize=(3.2 * len(entries), 6), sharex=True,
+                                 constrained_layout=True)
+    axes = np.asarray(axes).reshape(2, -1)
+    Hn = tm.normalized(op)
+    f = tm.frequency_hz
+    d = tm.derivatives(fit_band_hz)
+    q = 0.5 * tm.density_kg_m3[op] * tm.airspeed_m_s[op] ** 2
+    s_ref = math.pi * tm.radius_m**2
+    largest = max(np.max(np.abs(Hn[:, i, j])) for i, j, *_ in entries)
+    for n, (i, j, label, pi, pj, sign, partner) in enumerate(entries):
+        ax_mag, ax_ph = axes[0, n], axes[1, n]
+        norm = q * s_ref * (2.0 * tm.radius_m if i >= 3 else 1.0)
+        fit = (d.H0[op, i, j] + 1j * tm.omega_rad_s * d.H1[op, i, j]) / norm
+        for values, style, name in ((Hn[:, i, j], dict(color="C0", lw=1.6), f"{label} identified"),
+                                    (sign * Hn[:, pi, pj], dict(color="C1", lw=1.0, ls=":"), partner),
+                                    (fit, dict(color="k", lw=0.9, ls="--"), "H0 + iωH1")):
+            ax_mag.plot(f, np.abs(values), label=name, **style)
+            phase = np.where(np.abs(values) > 1e-6 * largest, np.degrees(np.angle(values)), np.nan)
+            ax_ph.plot(f, phase, **style)
+        for ax in (ax_mag, ax_ph):
+            ax.axvspan(0, d.band_hz, color="0.92", zorder=0)
+            ax.grid(True, lw=0.4)
+        ax_mag.set_title(label)
+        ax_mag.legend(fontsize=7, loc="best")
+        ax_ph.set_ylim(-185, 185)
+        ax_ph.set_yticks(range(-180, 181, 90))
+        ax_ph.set_xlabel("frequency [Hz]")
+    axes[0, 0].set_ylabel("|H| / (q∞S), /(q∞SD) [1/rad]")
+    axes[1, 0].set_ylabel("phase [deg]")
+    axes[0, 0].figure.suptitle(
+        f"{tm.propeller} / {tm.variant} / {tm.blades} / {tm.aero_model}: V = {tm.airspeed_m_s[op]:.4g} m/s, "
+        f"{rad_s_to_rpm(tm.rotor_speed_rad_s[op]):.5g} rpm, fit band (shaded) 0–{d.band_hz:g} Hz", fontsize=10)
+    return axes
+
+
+def plot_derivatives(d, names, ax=None):
+    """Propeller derivatives against airspeed (one line each); returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for name in names:
+        ax.plot(d.airspeed_m_s, d.values[name], marker="o", label=name)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_xlabel("airspeed [m/s]")
+    ax.set_ylabel("derivative [-]")
+    ax.grid(True, lw=0.4)
+    ax.legend(ncol=2, fontsize=8)
+    return ax
+
+
+def save(fig_or_axes, path) -> None:
+    """Save the figure that owns ``fig_or_axes`` atomically (temporary file renamed into place)."""
+    fig = fig_or_axes if hasattr(fig_or_axes, "savefig") else np.ravel(fig_or_axes)[0].figure
+    suffix = Path(path).suffix.lstrip(".").lower() or "png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format=suffix)
+    plt.close(fig)
+
+
+def plot_campbell(diagram, ax=None, harmonics: int = 8):
+    """Campbell diagram: blade frequencies [Hz] against rotor speed [rpm] with the per-revolution
+    lines 1P…nP and the operating speed; returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    rpm = rad_s_to_rpm(diagram.rotor_speed_rad_s)
+    styles = {"oop": "-", "ip": "--", "tor": ":"}
+    top = 0.0
+    for label, f in sorted(diagram.frequency_hz.items(), key=lambda kv: np.nanmin(kv[1])):
+        kind = label.rstrip("0123456789")
+        ax.plot(rpm, f, styles.get(kind, "-"), marker="o", ms=3, label=label)
+        top = max(top, np.nanmax(f))
+    omega_hz = diagram.rotor_speed_rad_s / (2 * math.pi)
+    for n in range(1, harmonics + 1):
+        ax.plot(rpm, n * omega_hz, color="0.6", lw=0.7)
+        if n * omega_hz[-1] < 1.05 * top:
+            ax.annotate(f"{n}P", (rpm[-1], n * omega_hz[-1]), fontsize=7, color="0.4", xytext=(2, 0),
+                        textcoords="offset points", va="center")
+    if diagram.operating_rotor_speed_rad_s is not None:
+        ax.axvline(rad_s_to_rpm(diagram.operating_rotor_speed_rad_s), color="k", lw=0.8, ls="-.",
+                   label="operating speed")
+    ax.set_xlim(rpm[0], rpm[-1])
+    ax.set_ylim(0, 1.08 * top)
+    ax.set_xlabel("rotor speed [rpm]")
+    ax.set_ylabel("blade frequency [Hz]")
+    ax.set_title("Campbell diagram (in vacuum; oop solid, ip dashed, torsion dotted)", fontsize=9)
+    ax.grid(True, lw=0.4)
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    return ax
+
+
+def plot_stability_map(smap, ax=None, overlay=()):
+    """Stability map over the support frequencies: the unstable region shaded (whirl flutter) and
+    hatched (static divergence), the least damping ratio as contours, the vertex ω_stab marked on
+    the diagonal; ``overlay`` adds other maps' boundaries and vertices.  Returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6.8, 6.0), constrained_layout=True)
+    fp, fy = np.meshgrid(smap.f_pitch_hz, smap.f_yaw_hz)
+    levels = [-0.05, -0.02, 0.0, 0.02, 0.05, 0.1, 0.2]
+    cs = ax.contour(fp, fy, smap.damping_ratio, levels=levels, colors="0.55", linewidths=0.6)
+    ax.clabel(cs, fontsize=6, fmt="ζ=%.2f")
+    ax.contourf(fp, fy, smap.flutter.astype(float), levels=[0.5, 1.5], colors=["tab:red"], alpha=0.35)
+    ax.contourf(fp, fy, smap.divergence.astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
+    ax.contour(fp, fy, (smap.flutter | smap.divergence).astype(float), levels=[0.5], colors="tab:red", linewidths=1.4)
+    handles = [plt.Rectangle((0, 0), 1, 1, color="tab:red", alpha=0.35, label=f"whirl flutter ({smap.label})"),
+               plt.Rectangle((0, 0), 1, 1, fill=False, hatch="////", label="static divergence")]
+    ax.plot(smap.f_pitch_hz, smap.f_pitch_hz, color="0.3", lw=0.6, ls=":")
+    if math.isfinite(smap.f_stab_hz):
+        (h,) = ax.plot([smap.f_stab_hz], [smap.f_stab_hz], "o", color="tab:red", mec="k",
+                       label=f"ω_stab/2π = {smap.f_stab_hz:.3f} Hz ({smap.critical_whirl} whirl)")
+        handles.append(h)
+    colors = ["tab:blue", "tab:green", "tab:purple", "tab:orange"]
+    for other, color in zip(overlay, colors):
+        ax.contour(fp, fy, (other.flutter | other.divergence).astype(float), levels=[0.5], colors=color,
+                   linewidths=1.2, linestyles="--")
+        if math.isfinite(other.f_stab_hz):
+            (h,) = ax.plot([other.f_stab_hz], [other.f_stab_hz], "s", color=color, mec="k",
+                           label=f"{other.label}: {other.f_stab_hz:.3f} Hz")
+        else:
+            (h,) = ax.plot([], [], "--", color=color, label=f"{other.label}: no vertex in range")
+        handles.append(h)
+    ax.set_xlabel("pitch support frequency f_pitch [Hz]")
+    ax.set_ylabel("yaw support frequency f_yaw [Hz]")
+    ax.set_aspect("equal")
+    ax.grid(True, lw=0.3)
+    ax.legend(handles=handles, fontsize=7, loc="upper right")
+    ax.set_title("Simplified pylon model: unstable region and vertex", fontsize=9)
+    return ax
+
+
+def plot_vg(result, axes=None, n_label: int = 6):
+    """V-g and V-f diagrams of an aircraft p-k sweep: damping ratio and frequency of every tracked
+    elastic mode against airspeed, the critical mode highlighted and named, the flutter point
+    marked.  Returns the (2,) axes."""
+    sweep = result.sweep
+    if axes is None:
+        fig, axes = plt.subplots(2, 1, figsize=(8, 8), sharex=True, constrained_layout=True)
+    ax_g, ax_f = axes
+    V = sweep.airspeed_m_s
+    zeta, freq = sweep.damping_ratio, sweep.frequency_hz
+    critical = sweep.labels.index(result.critical_label) if result.critical_label else None
+    # the least damped modes in colour, the rest grey
+    order = np.argsort(np.min(zeta, axis=0))
+    coloured = [j for j in order[:n_label] if j != critical]
+    for j in range(zeta.shape[1]):
+        if j == critical:
+            continue
+        style = dict(lw=1.0, label=sweep.labels[j]) if j in coloured else dict(color="0.8", lw=0.6)
+        ax_g.plot(V, zeta[:, j], **style)
+        ax_f.plot(V, freq[:, j], **style)
+    if critical is not None:
+        for ax, y in ((ax_g, zeta), (ax_f, freq)):
+            ax.plot(V, y[:, critical], color="tab:red", lw=2.2, label=f"{sweep.labels[critical]} (critical)")
+        ax_g.plot([result.V_F_m_s], [0.0], "o", color="tab:red", mec="k")
+        ax_f.plot([result.V_F_m_s], [result.flutter_frequency_hz], "o", color="tab:red", mec="k")
+        ax_g.annotate(f"V_F = {result.V_F_m_s:.1f} m/s\n{result.flutter_frequency_hz:.2f} Hz",
+                      (result.V_F_m_s, 0.0), xytext=(8, 10), textcoords="offset points", fontsize=8)
+    ax_g.axhline(0.0, color="k", lw=0.7)
+    ax_g.set_ylabel("damping ratio ζ [-]")
+    ax_g.set_ylim(max(-0.05, np.min(zeta) - 0.005), min(0.25, np.max(zeta) + 0.01))
+    ax_f.set_ylabel("frequency [Hz]")
+    ax_f.set_xlabel("true airspeed [m/s]")
+    ax_f.set_ylim(0, min(np.max(freq) * 1.05, 20.0))
+    for ax in axes:
+        ax.grid(True, lw=0.4)
+    ax_g.legend(fontsize=7, ncol=2, loc="upper left")
+    ax_g.set_title(f"p-k sweep, {result.propeller or 'no propellers'}", fontsize=9)
+    return np.asarray(axes)
+
+
+_BLADE_COLOURS = {"rigid": "tab:blue", "elastic": "tab:orange"}
+_SYMBOLS = {"Cy_theta": "C_{y\\theta}", "Cz_theta": "C_{z\\theta}", "Cm_theta": "C_{m\\theta}",
+            "Cn_theta": "C_{n\\theta}", "Cy_q": "C_{yq}", "Cz_q": "C_{zq}", "Cm_q": "C_{mq}", "Cn_q": "C_{nq}"}
+
+
+def _grouped_bars(ax, table, value, ylabel: str, bound=None):
+    """Bars of ``value(row)`` per variant, rigid and elastic side by side; missing values are
+    left out (a variant defined for one blade model only, no vertex, no flutter).  Where the value
+    is missing and ``bound(row)`` gives a lower bound, a hatched bar with an arrow shows it."""
+    names = table.variants
+    x = np.arange(len(names))
+    width = 0.38
+    for k, blades in enumerate(("rigid", "elastic")):
+        heights = np.full(len(names), np.nan)
+        bounds = np.full(len(names), np.nan)
+        for i, name in enumerate(names):
+            try:
+                row = table.row(name, blades)
+            except KeyError:
+                continue
+            heights[i] = value(row)
+            if bound is not None and not np.isfinite(heights[i]):
+                bounds[i] = bound(row)
+        xs = x + (k - 0.5) * width
+        ok = np.isfinite(heights)
+        if np.any(ok):
+            ax.bar(xs[ok], heights[ok], width, color=_BLADE_COLOURS[blades], label=blades)
+        for i in np.flatnonzero(~ok & ~np.isfinite(bounds)):
+            if any(r.result.variant == names[i] and r.result.blades == blades for r in table.rows) or \
+                    f"{names[i]}-{blades}" in table.failures:
+                ax.annotate("n/a", (xs[i], 0.0), ha="center", va="bottom", fontsize=6, color=_BLADE_COLOURS[blades],
+                            rotation=90)
+        if np.any(np.isfinite(bounds)):
+            ok = np.isfinite(bounds)
+            ax.bar(xs[ok], bounds[ok], width, facecolor="none", edgecolor=_BLADE_COLOURS[blades], hatch="///",
+                   label=f"{blades}: at least (no flutter in range)")
+            ax.plot(xs[ok], bounds[ok], "^", color=_BLADE_COLOURS[blades], ms=6)
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    ax.set_xticks(x)
+    ax.set_xticklabels(names, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, axis="y", lw=0.4)
+    ax.set_xlim(-0.7, len(names) - 0.3)
+    return ax
+
+
+def plot_sensitivity_derivatives(table, names, axes=None):
+    """Relative change [%] of the pitch derivatives ``names`` against the nominal blade, a panel
+    per derivative; returns the axes."""
+    if axes is None:
+        fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), constrained_layout=True)
+    for ax, name in zip(np.ravel(axes), names):
+        _grouped_bars(ax, table, lambda r, n=name: 100.0 * r.d_derivatives[n], "relative change [%]")
+        ax.set_title(f"$\\Delta {_SYMBOLS[name]}$")
+    np.ravel(axes)[0].legend(fontsize=8)
+    np.ravel(axes)[0].figure.suptitle(f"Propeller derivatives at the reference point — study {table.study.name}, "
+                                      f"{table.study.aero_model} aerodynamics")
+    return axes
+
+
+def plot_sensitivity_bars(table, which: str, ax=None):
+    """Δω_stab [%] of the pylon model (``which="pylon"``) or ΔV_F [m/s] of the aircraft
+    (``"aircraft"``) per variant, rigid and elastic side by side; returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(11, 5), constrained_layout=True)
+    if which == "pylon":
+        _grouped_bars(ax, table, lambda r: 100.0 * r.d_omega_stab, "$\\Delta\\omega_{stab}$ [%]  (> 0: less stable)")
+        ax.set_title(f"Simplified pylon model: change of the stability vertex — study {table.study.name}")
+    else:
+        _grouped_bars(ax, table, lambda r: r.dV_F_m_s, "$\\Delta V_F$ [m/s]  (< 0: less stable)",
+                      bound=lambda r: r.dV_F_bound_m_s)
+        ax.set_title(f"Generic twin turboprop: change of the flutter speed — study {table.study.name}")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_transient(modes, axes=None):
+    """Pitch and yaw of a free-decay run with the fitted whirl modes overlaid (fitted window
+    shaded); returns the axes."""
+    tr = modes.transient
+    if axes is None:
+        fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
+    t0, t1 = modes.window_s
+    t = tr.time_s[(tr.time_s >= t0) & (tr.time_s <= t1)]
+    fitted = modes.fit.reconstruct(t - t0)
+    text = ", ".join(f"{f:.3f} Hz ζ = {z:+.4f} ({w or 'static'})"
+                     for f, z, w in zip(modes.frequency_hz, modes.damping_ratio, modes.whirl))
+    for ax, c, name in zip(axes, range(2), ("pitch θ", "yaw ψ")):
+        ax.plot(tr.time_s, 1e3 * tr.angles_rad[:, c], color="0.6", lw=0.8, label="simulation")
+        ax.plot(t, 1e3 * fitted[c], color="tab:red", lw=0.9, ls="--", label="fitted whirl modes")
+        ax.axvspan(t0, t1, color="tab:blue", alpha=0.05)
+        ax.set_ylabel(f"{name} [mrad]")
+        ax.grid(True, lw=0.4)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].set_title(f"{tr.label}, f_pitch = {tr.f_pitch_hz:g} Hz, f_yaw = {tr.f_yaw_hz:g} Hz\n{text}", fontsize=9)
+    axes[-1].set_xlabel("time [s]")
+    return axes
+
+
+def plot_validation_sweep(sweep, ax=None):
+    """Damping ratio of the two whirl modes against f_pitch = f_yaw from the direct time simulation
+    (markers) and the TM method (lines), with both stability boundaries; returns the axes."""
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
+    for j, colour in enumerate(("tab:blue", "tab:orange")):
+        whirl = sweep.whirl_tm[0, j]
+        name = f"{whirl} whirl" if whirl else ("lower mode", "upper mode")[j]
+        ax.plot(sweep.f_hz, sweep.tm[:, j], color=colour, lw=1.2, label=f"TM, {name}")
+        ax.plot(sweep.f_hz, sweep.time_domain[:, j], "o", color=colour, mfc="none", label=f"time domain, {name}")
+    ax.axhline(0.0, color="0.3", lw=0.6)
+    for value, style, name in ((sweep.omega_stab_tm_rad_s, "-", "TM"),
+                               (sweep.omega_stab_time_domain_rad_s, "--", "time domain")):
+        if math.isfinite(value):
+            ax.axvline(value / (2 * math.pi), color="tab:red", ls=style, lw=0.8,
+                       label=f"ω_stab {name} = {value:.2f} rad/s")
+    ax.set_xlabel("support frequency f_pitch = f_yaw [Hz]")
+    ax.set_ylabel("damping ratio ζ [-]  (< 0: unstable)")
+    ax.set_title(sweep.label, fontsize=9)
+    ax.grid(True, lw=0.4)
+    ax.legend(fontsize=8)
+    return ax

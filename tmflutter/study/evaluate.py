@@ -1,0 +1,104 @@
+"""The evaluation of one configuration of a study: derivatives and the pylon vertex at the
+reference operating point, the aircraft's flutter point over the identified airspeeds."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..aircraft_model import AircraftModel
+from ..analysis.aircraft.flutter import aircraft_flutter
+from ..analysis.pylon import find_f_stab
+from ..conventions import finite_or_none
+from ..derivatives import PITCH_DERIVATIVES
+from ..inputs.pylon import PylonModel
+from ..transfer_matrix import TransferMatrix
+from ..units import DEG_TO_RAD
+
+
+@dataclass(frozen=True)
+class ConfigurationResult:
+    """What the study keeps of one configuration.
+
+    Parameters
+    ----------
+    variant, blades : str
+    omega_stab_rad_s : float
+        Vertex of the pylon model's stability map [rad/s] (NaN: stable on the whole diagonal).
+    critical_whirl : str or None
+        Whirl direction of the critical pylon mode.
+    V_F_m_s, flutter_frequency_hz : float
+        Flutter speed [m/s] and frequency [Hz] of the aircraft (NaN: none in the identified range).
+    V_max_m_s : float
+        Highest airspeed of the aircraft sweep [m/s]: without flutter, V_F lies above it.
+    flutter_mode : str or None
+        Label of the aircraft mode that goes unstable.
+    derivatives : dict of str to float
+        The eight pitch derivatives at the reference operating point [-].
+    collective_deg : float
+        Windmilling trim at the reference operating point [deg].
+    linearity_error, isotropy_error : float
+        Largest self-check errors over the operating points [-].
+    inputs_sha256 : str
+        Digest of the configuration's transfer matrix (all operating points).
+    """
+
+    variant: str
+    blades: str
+    omega_stab_rad_s: float
+    critical_whirl: str | None
+    V_F_m_s: float
+    flutter_frequency_hz: float
+    flutter_mode: str | None
+    V_max_m_s: float
+    derivatives: dict
+    collective_deg: float
+    linearity_error: float
+    isotropy_error: float
+    inputs_sha256: str
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        for k in ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz"):
+            d[k] = finite_or_none(d[k])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ConfigurationResult | None":
+        """The result from its JSON form, or None if the form is not this version's."""
+        try:
+            d = dict(d)
+            for k in ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz"):
+                d[k] = math.nan if d[k] is None else float(d[k])
+            return cls(**d)
+        except (TypeError, KeyError, ValueError):
+            return None
+
+
+def evaluate_configuration(tm: TransferMatrix, pylon_model: PylonModel, aircraft_model: AircraftModel,
+                           reference_index: int, speed_step_m_s: float) -> tuple[ConfigurationResult, dict]:
+    """Derivatives and pylon vertex at the reference operating point, aircraft flutter over the
+    identified airspeed range; returns the result and the time of each stage [s]."""
+    t0 = time.perf_counter()
+    d = tm.derivatives()
+    t1 = time.perf_counter()
+    vertex = find_f_stab(tm, pylon_model, reference_index)
+    t2 = time.perf_counter()
+    V = tm.airspeed_m_s
+    speeds = np.arange(V.min(), V.max() + 1e-9, speed_step_m_s)
+    if speeds[-1] < V.max() - 1e-9:
+        speeds = np.append(speeds, V.max())
+    flutter = aircraft_flutter(aircraft_model, speeds, tm)
+    t3 = time.perf_counter()
+    times = {"derivatives": t1 - t0, "pylon": t2 - t1, "aircraft": t3 - t2}
+    return ConfigurationResult(
+        variant=tm.variant, blades=tm.blades, omega_stab_rad_s=float(vertex.omega_stab_rad_s),
+        critical_whirl=vertex.critical_whirl, V_F_m_s=float(flutter.V_F_m_s),
+        flutter_frequency_hz=float(flutter.flutter_frequency_hz), flutter_mode=flutter.critical_label,
+        V_max_m_s=float(speeds[-1]), derivatives={n: float(d.values[n][reference_index]) for n in PITCH_DERIVATIVES},
+        collective_deg=float(tm.collective_rad[reference_index] / DEG_TO_RAD),
+        linearity_error=float(np.max(tm.linearity_error)), isotropy_error=float(np.max(tm.isotropy_error)),
+        inputs_sha256=tm.inputs_sha256), times

@@ -1,0 +1,226 @@
+"""Running a sensitivity study (SPEC §5–6): every blade-parameter variant, rigid and elastic,
+identified at the airspeeds of the aircraft analysis; Δω_stab on the simplified pylon model, ΔV_F of
+the generic twin turboprop and the relative change of each propeller derivative against the nominal
+blade of the same blade model.
+
+Work is split into one identification per (configuration, operating point) and one evaluation
+(derivatives, pylon vertex, aircraft p-k sweep) per configuration.  Each result is cached under a
+digest of everything it depends on, so an interrupted study restarts where it stopped, and the same
+tasks run serially, on a local process pool or on a Dask cluster with identical results.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..errors import InputError, TmflutterError
+from ..identify import inputs_digest
+from ..inputs.variants import find_variant
+from ..io.cache import read_cached_result, read_cached_transfer_matrix
+from ..io.files import directory_lock, ensure_directory, remove_partial_files, write_json
+from ..io.hdf5 import write_transfer_matrix
+from ..present.progress import Progress
+from ..transfer_matrix import combine_operating_points
+from ..inputs.case import Case
+from .definition import Configuration, Study, StudyInputs
+from .evaluate import ConfigurationResult
+from .runners import make_runner
+from .table import SensitivityTable
+from .tasks import IdentificationTask, evaluation_key, expected_fingerprints, run_evaluation, run_identification
+
+
+def run_study(study: Study, inputs: StudyInputs, out_dir: str | Path, jobs: int = 1, scheduler: str | None = None,
+              progress: bool = False, on_identified=None) -> SensitivityTable:
+    """Run (or resume) a study into ``out_dir``: cache under ``out_dir/cache``, the configurations'
+    transfer matrices under ``out_dir/transfer_matrices``; returns the table (``report.write_outputs``
+    writes the report files).
+
+    Parameters
+    ----------
+    jobs : int
+        Local worker processes (1: all in this process).
+    scheduler : str, optional
+        Address of a Dask distributed scheduler; the tasks run on its workers instead.
+    on_identified : callable, optional
+        ``on_identified(task, reused)`` after each identification is in the cache.
+    """
+    if jobs < 1:
+        raise InputError("--jobs must be at least 1")
+    with directory_lock(ensure_directory(out_dir)):
+        return StudyRun(study, inputs, Path(out_dir), on_identified).run(jobs, scheduler, progress)
+
+
+class StudyRun:
+    """One run of a study into its directory: the tasks, what the cache already holds, what the
+    workers are doing, and the tallies of the run.
+
+    Attributes
+    ----------
+    tasks : dict of Configuration to list of IdentificationTask
+        The identifications of each configuration, one per operating point.
+    identified : dict of str to TransferMatrix
+        Finished identifications by task key (from the cache or the workers).
+    results : dict of Configuration to ConfigurationResult
+    failures : dict of str to str
+        Configuration name → why it has no result.
+    remaining : dict of Configuration to int
+        Identifications of each configuration not yet in.
+    pending : dict of future to (kind, item, key)
+        Tasks on the workers: ``("identify", task, None)`` or ``("evaluate", configuration, key)``.
+    stats : dict
+        Counts and worker time by stage [s] for the report.
+    """
+
+    def __init__(self, study: Study, inputs: StudyInputs, out: Path, on_identified=None):
+        self.study, self.inputs, self.on_identified = study, inputs, on_identified
+        self.cache_tm = ensure_directory(out / "cache" / "identify")
+        self.cache_ev = ensure_directory(out / "cache" / "evaluate")
+        self.tm_dir = ensure_directory(out / "transfer_matrices")
+        for folder in (self.cache_tm, self.cache_ev, self.tm_dir, out):
+            remove_partial_files(folder)  # left by a run killed while writing
+        self.tasks: dict = {}
+        for config in study.configurations:
+            prop = find_variant(inputs.variants, config.variant).apply(inputs.propeller, config.blades)
+            settings = study.settings(inputs.settings, config.blades)
+            self.tasks[config] = [IdentificationTask(config, Case(prop, op, config.blades, study.aero_model, settings))
+                                  for op in study.operating_points(prop)]
+        self.stats = {"identifications_computed": 0, "identifications_reused": 0, "evaluations_computed": 0,
+                      "evaluations_reused": 0,
+                      "task_s": {"identify_rigid": 0.0, "identify_elastic": 0.0, "derivatives": 0.0, "pylon": 0.0,
+                                 "aircraft": 0.0}}
+        self.identified: dict = {}
+        self.results: dict = {}
+        self.failures: dict = {}
+        self.pending: dict = {}
+        self.expected_code = expected_fingerprints()
+        self.runner = None
+        self.bar = None
+
+    # ---- what the cache holds ------------------------------------------------------------
+    def reuse_cached_identifications(self) -> list[IdentificationTask]:
+        """Take every identification the cache holds; return the others, the long ones first
+        (better packing on the workers)."""
+        todo = []
+        for tasks in self.tasks.values():
+            for task in tasks:
+                cached = read_cached_transfer_matrix(self.cache_tm / f"{task.key}.h5", task.inputs_sha256)
+                if cached is not None:
+                    self.identified[task.key] = cached
+                    self.stats["identifications_reused"] += 1
+                    if self.on_identified:
+                        self.on_identified(task, True)
+                else:
+                    todo.append(task)
+        todo.sort(key=lambda t: -t.cost)
+        self.remaining = {config: sum(1 for t in tasks if t.key not in self.identified)
+                          for config, tasks in self.tasks.items()}
+        return todo
+
+    # ---- the steps ----------------------------------------------------------------------
+    def configuration_done(self, config: Configuration) -> None:
+        """All identifications of ``config`` are in: merge them, then evaluate (or reuse)."""
+        tasks = self.tasks[config]
+        if config.name in self.failures:
+            self.bar.update()
+            return
+        tm = combine_operating_points([self.identified[t.key] for t in tasks], inputs_digest([t.case for t in tasks]))
+        write_transfer_matrix(self.tm_dir / f"{config.name}.h5", tm)
+        study, inputs = self.study, self.inputs
+        key = evaluation_key(tm.inputs_sha256, inputs.pylon, inputs.aircraft_sha256, study.reference_index,
+                             study.speed_step_m_s)
+        cached = read_cached_result(self.cache_ev / f"{key}.json", key)
+        reused = ConfigurationResult.from_dict(cached) if cached is not None else None
+        if reused is not None:
+            self.results[config] = reused
+            self.stats["evaluations_reused"] += 1
+            self.bar.update()
+            return
+        fut = self.runner.submit(run_evaluation, tm, inputs.pylon, inputs.aircraft, study.reference_index,
+                                 study.speed_step_m_s)
+        self.pending[fut] = ("evaluate", config, key)
+
+    def keep(self, kind: str, item, key: str | None, value) -> None:
+        """Put a finished task's result into the cache (and the run's tallies)."""
+        if value[-1] != self.expected_code[kind]:
+            raise InputError(f"a worker ran other tmflutter code than this process ({self.runner.description}): its "
+                             "results would be cached under this code's keys — install the same version everywhere")
+        if kind == "identify":
+            tm, seconds, _ = value
+            self.stats["task_s"][f"identify_{item.configuration.blades}"] += seconds
+            write_transfer_matrix(self.cache_tm / f"{item.key}.h5", tm)
+            self.identified[item.key] = tm
+            self.stats["identifications_computed"] += 1
+            if self.on_identified:
+                self.on_identified(item, False)
+        else:
+            res, times, _ = value
+            for stage, seconds in times.items():
+                self.stats["task_s"][stage] += seconds
+            write_json(self.cache_ev / f"{key}.json", {"key": key, "result": res.to_dict()})
+            self.results[item] = res
+            self.stats["evaluations_computed"] += 1
+
+    def cancel_configuration(self, config: Configuration) -> None:
+        """A configuration failed: its identifications not yet started are not needed."""
+        for f, (kind, item, _) in list(self.pending.items()):
+            if kind == "identify" and item.configuration == config and self.runner.cancel(f):
+                del self.pending[f]
+                self.remaining[config] -= 1
+                self.bar.update()
+
+    def finish(self, fut) -> None:
+        """A task is done: keep its result or record the failure, and move its configuration on."""
+        kind, item, key = self.pending.pop(fut)
+        exc = fut.exception()
+        if exc is not None and not isinstance(exc, TmflutterError):
+            raise exc
+        if kind == "identify":
+            config = item.configuration
+            if exc is not None:
+                self.failures.setdefault(config.name,
+                                         f"identification at V = {item.case.operating_point.airspeed_m_s:.4g} m/s: {exc}")
+                self.cancel_configuration(config)
+            else:
+                self.keep(kind, item, key, fut.result())
+            self.bar.update()
+            self.remaining[config] -= 1
+            if self.remaining[config] == 0:
+                self.configuration_done(config)
+        else:
+            if exc is not None:
+                self.failures[item.name] = f"evaluation: {exc}"
+            else:
+                self.keep(kind, item, key, fut.result())
+            self.bar.update()
+
+    def run(self, jobs: int, scheduler: str | None, progress: bool) -> SensitivityTable:
+        """Compute what the cache does not hold, on the runner that ``jobs``/``scheduler`` select."""
+        t0 = time.perf_counter()
+        todo = self.reuse_cached_identifications()
+        n_tasks = sum(len(t) for t in self.tasks.values())
+        self.runner = make_runner(jobs, scheduler)
+        self.stats["workers"] = self.runner.description
+        self.bar = Progress(n_tasks + len(self.tasks), progress, f"study {self.study.name}", unit="task",
+                            initial=n_tasks - len(todo))
+        try:
+            for config, n in self.remaining.items():
+                if n == 0:
+                    self.configuration_done(config)
+            for task in todo:
+                self.pending[self.runner.submit(run_identification, task)] = ("identify", task, None)
+            while self.pending:
+                done, _ = self.runner.wait_first(set(self.pending))
+                for fut in done:
+                    self.finish(fut)
+        except BaseException:
+            # stopping (Ctrl-C, an error): keep what the workers have finished or are finishing
+            for fut, (kind, item, key) in self.runner.salvage(self.pending):
+                if fut.exception() is None:
+                    self.keep(kind, item, key, fut.result())
+            raise
+        finally:
+            self.bar.close()
+            self.runner.close()
+        self.stats["wall_s"] = time.perf_counter() - t0
+        return SensitivityTable.from_results(self.study, self.results, self.failures, self.stats)

@@ -1,0 +1,79 @@
+"""The study's units of work and their cache keys: one identification per (configuration,
+operating point), one evaluation per configuration.  Each key is the digest of the task's inputs
+and of the code that computes it (``fingerprint``); the worker functions return the fingerprint of
+the code they ran, so that a cluster on other code cannot fill this code's cache."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass
+
+from ..aircraft_model import AircraftModel
+from ..identify import identify, inputs_digest
+from ..inputs.case import Case
+from ..inputs.pylon import PylonModel
+from ..transfer_matrix import TransferMatrix
+from .definition import Configuration
+from .evaluate import ConfigurationResult, evaluate_configuration
+from .fingerprint import EVALUATION_ENTRIES, IDENTIFICATION_ENTRIES, code_fingerprint
+
+
+def _digest(*parts: str) -> str:
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class IdentificationTask:
+    """One identification: a configuration of the study at one operating point."""
+
+    configuration: Configuration
+    case: Case
+
+    @property
+    def inputs_sha256(self) -> str:
+        """What the transfer-matrix file records as its inputs."""
+        return inputs_digest(self.case)
+
+    @property
+    def key(self) -> str:
+        """Cache key: the inputs and the code that turns them into H."""
+        return _digest(self.inputs_sha256, code_fingerprint(IDENTIFICATION_ENTRIES))
+
+    @property
+    def cost(self) -> float:
+        """Rough relative run time, for scheduling the long ones first."""
+        return 10.0 if self.configuration.blades == "elastic" else 1.0
+
+
+def run_identification(task: IdentificationTask) -> tuple[TransferMatrix, float, str]:
+    """The worker's job: trim and identify one operating point (no inner parallelism); returns
+    the transfer matrix, the time it took [s] and the fingerprint of the worker's code (a cluster
+    may run another version than the one that computed the cache key)."""
+    t0 = time.perf_counter()
+    tm = identify(task.case, jobs=1)
+    return tm, time.perf_counter() - t0, code_fingerprint(IDENTIFICATION_ENTRIES)
+
+
+def evaluation_key(tm_digest: str, pylon_model: PylonModel, aircraft_digest: str, reference_index: int,
+                   speed_step_m_s: float) -> str:
+    """Cache key of a configuration's evaluation: its transfer matrix's inputs, the models, the
+    reference operating point, the speed step and the code."""
+    payload = {"transfer_matrix": tm_digest, "pylon": asdict(pylon_model), "aircraft": aircraft_digest,
+               "reference_index": reference_index, "speed_step_m_s": speed_step_m_s,
+               "code": code_fingerprint(EVALUATION_ENTRIES)}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=float).encode()).hexdigest()
+
+
+def run_evaluation(tm: TransferMatrix, pylon_model: PylonModel, aircraft_model: AircraftModel, reference_index: int,
+                   speed_step_m_s: float) -> tuple[ConfigurationResult, dict, str]:
+    """The worker's job for a configuration: ``evaluate_configuration`` with the worker's code
+    fingerprint."""
+    result, times = evaluate_configuration(tm, pylon_model, aircraft_model, reference_index, speed_step_m_s)
+    return result, times, code_fingerprint(EVALUATION_ENTRIES)
+
+
+def expected_fingerprints() -> dict[str, str]:
+    """This process's code fingerprint of each kind of task."""
+    return {"identify": code_fingerprint(IDENTIFICATION_ENTRIES), "evaluate": code_fingerprint(EVALUATION_ENTRIES)}
