@@ -1,8 +1,8 @@
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
-from pathlib import Path
 
 from support import G5, ROOT, VARIANTS, cases
 
@@ -33,6 +33,14 @@ def g5_unsteady(g5):
     from tmflutter.identify import identify
     prop, settings = g5
     return identify(cases(prop, settings, "rigid", "unsteady"))
+
+
+@pytest.fixture(scope="session")
+def g5_elastic(g5):
+    """Elastic G5 identified at the reference point with unsteady aerodynamics (two workers)."""
+    from tmflutter.identify import identify
+    prop, settings = g5
+    return identify(cases(prop, settings, "elastic", "unsteady"), jobs=2)
 
 
 @pytest.fixture(scope="session")

@@ -2,10 +2,11 @@
 
 The package is layered; every import points down (``tests/test_layout.py`` checks it):
 
-- ``errors``, ``units``, ``conventions`` (frames, signs, names), then the shared data types
-  ``derivatives`` (the Rodden–Rose fit), ``transfer_matrix`` and ``aircraft_model`` — numpy only;
-- ``io`` (files, HDF5 schemas, the study cache, shipped models) and ``present`` (plots that import
-  nothing of the science, progress bars);
+- ``errors``, ``units``; ``present`` (plots and progress bars: drawing only, nothing of the science,
+  so that a result's ``.plot()`` imports it downward); ``conventions`` (frames, signs, names); the
+  shared data types ``derivatives`` (the Rodden–Rose fit), ``transfer_matrix`` and
+  ``aircraft_model`` — numpy only;
+- ``io`` (files, HDF5 schemas, the study cache, shipped models);
 - ``inputs`` (validated TOML inputs and the ``Case``), ``model`` (MuJoCo, strip theory, trim,
   blade modes), ``identify``, ``analysis`` (p-k, pylon, aircraft), ``validation`` (time domain,
   matrix pencil, FE beam), ``study`` (the sensitivity study) and ``cli`` on top.

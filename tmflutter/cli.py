@@ -437,8 +437,8 @@ def _check_op(op: int, tm, path) -> None:
 
 
 def _save_plot(axes, path: str) -> None:
-    from .present.plots import save
-    save(axes, path)
+    from .io.files import save_figure
+    save_figure(axes, path)
     _err(f"wrote {path}")
 
 

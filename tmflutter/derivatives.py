@@ -12,7 +12,6 @@ fit works on any object with the arrays of a ``TransferMatrix``.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -81,20 +80,10 @@ class Derivatives:
         return {"band_hz": self.band_hz, "airspeed_m_s": self.airspeed_m_s.tolist(),
                 "derivatives": {k: np.asarray(v).tolist() for k, v in self.values.items()}}
 
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict())
-
     def plot(self, ax=None, names=PITCH_DERIVATIVES):
         """Derivatives against airspeed; see ``plots.plot_derivatives``."""
         from .present.plots import plot_derivatives
         return plot_derivatives(self, names=names, ax=ax)
-
-
-def _scales(tm, op: int) -> tuple[float, float, float, float]:
-    V = tm.airspeed_m_s[op]
-    q = 0.5 * tm.density_kg_m3[op] * V**2
-    S = math.pi * tm.radius_m**2
-    return q, S, 2.0 * tm.radius_m, V
 
 
 def derivatives_from_matrices(H0: np.ndarray, H1: np.ndarray, airspeed, density, radius) -> dict:

@@ -83,10 +83,16 @@ def test_zero_transfer_matrix_leaves_the_bare_aircraft(model, g5_speeds):
     assert np.max(np.abs(bare.sweep.p - with_zero.sweep.p)) <= 1e-10 * np.max(np.abs(bare.sweep.p))
 
 
-def test_g5_makes_the_aircraft_whirl(model, g5_speeds):
+@pytest.fixture(scope="module")
+def g5_on_the_aircraft(model, g5_speeds):
+    """The p-k sweep of the aircraft with G5 on both hubs, 36–169 m/s."""
+    return aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
+
+
+def test_g5_makes_the_aircraft_whirl(model, g5_on_the_aircraft):
     """The mount stiffness is chosen so that G5 flutters between 110 and 160 m/s in an engine whirl
     mode (measured: 142.7 m/s, 4.02 Hz, symmetric engine pitch, backward whirl on both hubs)."""
-    result = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
+    result = g5_on_the_aircraft
     assert 110.0 <= result.V_F_m_s <= 160.0
     assert "engine" in result.critical_label
     assert result.critical_whirl == ("backward", "backward")
@@ -94,13 +100,13 @@ def test_g5_makes_the_aircraft_whirl(model, g5_speeds):
     assert math.isnan(bare.V_F_m_s)  # the propellers make the instability
 
 
-def test_close_modes_keep_their_own_roots(model, g5_speeds):
+def test_close_modes_keep_their_own_roots(model, g5_on_the_aircraft):
     """The two engine pitch modes are 0.1 Hz apart in vacuo and shift by 0.2 Hz at the first
     airspeed: picking each one's nearest root there put both on one root (and lost the other mode)
     until the sweep reached its first speed by continuation from the structure alone.  Checked
     by the mode shapes: the symmetric mode pitches both hubs in phase, the antisymmetric one in
     antiphase, and the flutter root is the symmetric one."""
-    result = aircraft_flutter(model, np.arange(36.0, 170.0, 1.0), g5_speeds)
+    result = g5_on_the_aircraft
     sweep = result.sweep
     shared = sweep.shared_roots()
     assert not [pair for pair in shared if pair[2] < 20.0], shared  # none in the whirl range
@@ -135,10 +141,24 @@ def _loads_kernel_against_ours(model, speeds):
     assert np.all(lk["damping"][:, tracked] < 0)
 
 
+def _first_modes(model, n):
+    """The aircraft model reduced to its ``n`` lowest modes (a modal model of its own)."""
+    return replace(model, frequency_hz=model.frequency_hz[:n], labels=model.labels[:n], rigid=model.rigid[:n],
+                   damping_ratio=model.damping_ratio[:n], Q_gen=model.Q_gen[:, :n, :n],
+                   hub_shapes=model.hub_shapes[:, :, :n], gyroscopic=model.gyroscopic[:n, :n])
+
+
 def test_against_loads_kernel_aircraft(model):
-    """Acceptance 1 on the bare aircraft (a few speeds: Loads Kernel needs ~8 s per speed here):
-    every tracked mode's frequency to 0.5 % and damping to 0.005 (measured 0.09 % and 0.0003).
-    Loads Kernel's table starts at the first non-zero k (it divides by k)."""
+    """Acceptance 1 on the bare aircraft, its 26 lowest modes (to 26 Hz: the engine, wing, fuselage
+    and tail modes of the whirl range; Loads Kernel needs ~1 s for them against ~20 s per speed for
+    all 50): every tracked mode's frequency to 0.5 % and damping to 0.005 (measured 0.08 % and
+    0.0003).  Loads Kernel's table starts at the first non-zero k (it divides by k)."""
+    _loads_kernel_against_ours(_first_modes(model, 26), np.array([60.0, 150.0]))
+
+
+@pytest.mark.slow
+def test_against_loads_kernel_aircraft_all_modes(model):
+    """The same on all 50 modes (measured 0.09 % and 0.0003)."""
     _loads_kernel_against_ours(model, np.array([60.0, 150.0]))
 
 

@@ -129,12 +129,6 @@ def _stiffened(prop, factor):
     return replace(prop, blade=replace(prop.blade, elastic=el))
 
 
-@pytest.fixture(scope="module")
-def g5_elastic(g5):
-    prop, settings = g5
-    return identify(cases(prop, settings, "elastic", "unsteady"), jobs=2)
-
-
 def test_elastic_identification_self_checks(g5_elastic):
     """Acceptance 4: linearity and isotropy pass; the blades deform at trim (collective changes)."""
     assert g5_elastic.linearity_error[0] < 0.01

@@ -26,7 +26,7 @@ from tmflutter.study.table import SensitivityTable
 from tmflutter.study.tasks import IdentificationTask
 from tmflutter.transfer_matrix import combine_operating_points
 
-from support import ROOT, cases
+from support import ROOT, assert_same_csv, cases
 from support.tiny_study import PYLON, run_tiny, tiny_tasks
 
 @pytest.fixture(scope="module")
@@ -305,18 +305,7 @@ def test_two_processes_and_a_dask_cluster_give_identical_results(tiny_serial, tm
 
 def _assert_same_results(a, b):
     """Same rows, same text cells, numbers equal to floating-point noise."""
-    rows_a = list(csv.reader(a.to_csv().splitlines()))
-    rows_b = list(csv.reader(b.to_csv().splitlines()))
-    assert len(rows_a) == len(rows_b) and rows_a[0] == rows_b[0]
-    for ra, rb in zip(rows_a[1:], rows_b[1:]):
-        for head, x, y in zip(rows_a[0], ra, rb):
-            try:
-                fx, fy = float(x), float(y)
-            except ValueError:
-                assert x == y, head
-                continue
-            # abs: the isotropy self-check is itself a 1e-10 difference of equal derivatives
-            assert fx == pytest.approx(fy, rel=1e-9, abs=1e-9), head
+    assert_same_csv(a.to_csv(), b.to_csv(), rel=1e-9, abs_=1e-9)
 
 
 def test_unreachable_scheduler_is_one_clear_error(tmp_path):

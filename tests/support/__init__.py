@@ -13,6 +13,23 @@ AIRCRAFT_PARAMETERS = ROOT / "aircraft" / "generic_turboprop.toml"
 REFERENCE = ROOT / "tests" / "reference"
 
 
+def assert_same_csv(new: str, old: str, rel: float, abs_: float) -> None:
+    """Two study CSVs have the same rows and text cells and their numbers agree to ``rel`` or
+    ``abs_`` (for quantities at the rounding level: the isotropy self-check is itself a 1e-10
+    difference of two equal derivatives, some derivative changes are zero to rounding)."""
+    import csv
+    rows_new, rows_old = list(csv.reader(new.splitlines())), list(csv.reader(old.splitlines()))
+    assert len(rows_new) == len(rows_old) and rows_new[0] == rows_old[0]
+    for row_new, row_old in zip(rows_new[1:], rows_old[1:]):
+        for head, a, b in zip(rows_old[0], row_new, row_old):
+            try:
+                x, y = float(a), float(b)
+            except ValueError:
+                assert a == b, (row_old[:2], head)
+                continue
+            assert abs(x - y) <= max(rel * abs(y), abs_), (row_old[:2], head, a, b)
+
+
 def cases(prop, settings, blades="rigid", aero_model="unsteady", operating_points=None):
     """The cases of ``prop`` at ``operating_points`` (default: its reference point)."""
     from tmflutter.inputs.case import Case

@@ -415,9 +415,6 @@ class Propeller:
         """Sign of the spin vector along the hub x axis: −1 for clockwise seen from the front."""
         return spin_sign(self.rotation)
 
-    def with_operating_point(self, op: OperatingPoint) -> "Propeller":
-        return replace(self, reference=op)
-
     @classmethod
     def from_dict(cls, data: dict, source: str = "input") -> "Propeller":
         top = TomlTable(data, source)

@@ -64,6 +64,18 @@ def write_text(path: str | Path, text: str) -> None:
 
 
 
+def save_figure(fig_or_axes, path: str | Path) -> None:
+    """Save the matplotlib figure that owns ``fig_or_axes`` (a figure, an axes or an array of
+    axes) atomically, in the format of the file's suffix, and close it."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig = fig_or_axes if hasattr(fig_or_axes, "savefig") else np.ravel(fig_or_axes)[0].figure
+    suffix = Path(path).suffix.lstrip(".").lower() or "png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format=suffix)
+    plt.close(fig)
+
+
 def read_text(path: str | Path) -> str:
     """The text of a file, or an ``InputError`` naming the file."""
     path = Path(path)

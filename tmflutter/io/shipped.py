@@ -45,13 +45,13 @@ def is_name(given: str | Path) -> bool:
 
 
 def locate(given: str | Path | None, kind: str) -> Path:
-    """The file meant by ``given``: an existing path as given; a bare name (``g5``) that is no file
-    here, the shipped model of that name; None, the shipped default of ``kind``.  Anything else is
-    returned as given, for the reader to report as missing."""
+    """The file meant by ``given``: a path as given; a bare name (``g5``) that is no file here, the
+    shipped model of that name; None, the shipped default of ``kind``.  A path that does not exist
+    is returned as given, for the reader to report as missing."""
     if given is None:
         given = DEFAULTS[kind]
     path = Path(given)
-    if path.exists() or not is_name(given):
+    if path.is_file() or not is_name(given):
         return path
     package, suffix, what = KINDS[kind]
     shipped = shipped_directory(kind) / f"{given}{suffix}"

@@ -8,12 +8,9 @@ results' ``.plot()`` methods can import this module without a cycle.
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..io.files import atomic_path
 from ..units import rad_s_to_rpm
 
 # The main aerodynamic entries for whirl flutter: the loads from pitch θ, each with its partner
@@ -78,15 +75,6 @@ def plot_derivatives(d, names, ax=None):
     ax.grid(True, lw=0.4)
     ax.legend(ncol=2, fontsize=8)
     return ax
-
-
-def save(fig_or_axes, path) -> None:
-    """Save the figure that owns ``fig_or_axes`` atomically (temporary file renamed into place)."""
-    fig = fig_or_axes if hasattr(fig_or_axes, "savefig") else np.ravel(fig_or_axes)[0].figure
-    suffix = Path(path).suffix.lstrip(".").lower() or "png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=150, format=suffix)
-    plt.close(fig)
 
 
 def plot_campbell(diagram, ax=None, harmonics: int = 8):

@@ -7,8 +7,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..inputs.settings import BLADE_MODELS
-from ..io.files import write_json, write_text
-from ..present.plots import save
+from ..io.files import save_figure, write_json, write_text
 from .table import ANTISYMMETRY_LIMIT, CHART_DERIVATIVES, SensitivityTable
 
 
@@ -98,8 +97,8 @@ def write_outputs(table: SensitivityTable, out_dir: str | Path, context: dict) -
                                            "aircraft.png", "report.md")}
     write_text(paths["sensitivity.csv"], table.to_csv())
     write_json(paths["sensitivity.json"], table.to_dict())
-    save(table.plot_derivatives(), paths["derivatives.png"])
-    save(table.plot_pylon(), paths["pylon.png"])
-    save(table.plot_aircraft(), paths["aircraft.png"])
+    save_figure(table.plot_derivatives(), paths["derivatives.png"])
+    save_figure(table.plot_pylon(), paths["pylon.png"])
+    save_figure(table.plot_aircraft(), paths["aircraft.png"])
     write_text(paths["report.md"], report(table, context))
     return list(paths.values())

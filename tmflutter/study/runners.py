@@ -3,6 +3,7 @@ cancel, salvage on interruption, close): in this process, on local processes or 
 
 from __future__ import annotations
 
+import socket
 import sys
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
@@ -79,6 +80,7 @@ class DaskRunner:
             from distributed import Client
         except ImportError:
             raise InputError("--scheduler needs Dask distributed: pip install 'tmflutter[dask]'") from None
+        _check_reachable(address)
         try:
             self.client = Client(address, timeout=10)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -110,6 +112,19 @@ class DaskRunner:
 
     def close(self):
         self.client.close()
+
+
+def _check_reachable(address: str) -> None:
+    """Refuse at once a TCP scheduler address that nothing listens on (Dask's client would retry
+    until its timeout)."""
+    if not address.startswith("tcp://"):
+        return
+    host, _, port = address[len("tcp://"):].rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=5):
+            pass
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
 
 
 def _single_blas_thread():

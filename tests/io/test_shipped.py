@@ -1,0 +1,57 @@
+"""The shipped models are found by name from any directory; a file of the user's wins over a
+shipped name; an unknown name lists what ships."""
+
+import pytest
+
+from tmflutter.errors import InputError
+from tmflutter.io.shipped import KINDS, locate, shipped_names
+
+from support import ROOT
+
+
+@pytest.mark.parametrize("kind, name, repository_file", [
+    ("propeller", "g5", "propeller_models/g5.toml"),
+    ("variants", "variants", "propeller_models/variants.toml"),
+    ("pylon", "pylon", "aircraft/pylon.toml"),
+    ("aircraft parameters", "generic_turboprop", "aircraft/generic_turboprop.toml"),
+    ("aircraft model", "generic_turboprop", "aircraft/generic_turboprop.h5"),
+])
+def test_shipped_names_are_the_repository_files(kind, name, repository_file, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert locate(name, kind).read_bytes() == (ROOT / repository_file).read_bytes()
+    assert name in shipped_names(kind)
+
+
+def test_defaults_are_shipped():
+    assert locate(None, "propeller").name == "g5.toml"
+    assert locate(None, "pylon").name == "pylon.toml"
+    assert locate(None, "aircraft model").name == "generic_turboprop.h5"
+
+
+def test_a_file_here_wins_over_a_shipped_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "g5").write_text("mine")
+    assert locate("g5", "propeller").read_text() == "mine"
+
+
+def test_paths_are_taken_as_given(tmp_path):
+    assert locate(tmp_path / "missing.toml", "propeller") == tmp_path / "missing.toml"
+    assert locate("models/g5", "propeller").as_posix() == "models/g5"
+
+
+def test_an_unknown_name_lists_the_shipped_ones():
+    with pytest.raises(InputError, match=r"no propeller file 'g6' here and no shipped propeller of that name "
+                                         r"\(shipped: g5"):
+        locate("g6", "propeller")
+    assert set(KINDS) == {"propeller", "variants", "pylon", "aircraft parameters", "aircraft model"}
+
+
+def test_shipped_names_on_the_command_line(tmp_path, monkeypatch, capsys):
+    from tmflutter.cli import main
+    monkeypatch.chdir(tmp_path)
+    assert main(["identify", "g6", "-o", "x.h5"]) == 2
+    assert "no shipped propeller of that name (shipped: g5" in capsys.readouterr().err
+    assert main(["model", "g5", "--variant", "CL0_grad_plus", "--collective-deg", "30", "--mjcf", "m.xml"]) == 0
+    assert 'model="g5-CL0_grad_plus-rigid"' in (tmp_path / "m.xml").read_text()
+    assert main(["pylon", "missing.h5", "--model", "nope"]) == 2
+    assert "no pylon model file 'nope'" in capsys.readouterr().err

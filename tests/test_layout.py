@@ -1,0 +1,76 @@
+"""The package's shape: every import points down (module level and inside functions), no cycle, no
+private name imported across modules; the science below the study imports no MuJoCo; the package
+list of pyproject.toml is the package tree."""
+
+import shutil
+import subprocess
+import sys
+import tomllib
+
+import pytest
+
+from support import ROOT
+from support import import_graph
+
+PACKAGE_DIR = ROOT / "tmflutter"
+
+
+def test_every_import_points_down():
+    assert import_graph.problems(PACKAGE_DIR) == []
+
+
+def test_every_module_has_a_layer():
+    for name in import_graph.modules(PACKAGE_DIR):
+        import_graph.layer(name)
+
+
+def _planted(tmp_path, module: str, line: str):
+    """A copy of the package with ``line`` added to ``module`` inside a function."""
+    copy = tmp_path / "tmflutter"
+    shutil.copytree(PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    path = copy.joinpath(*module.split(".")[1:]).with_suffix(".py")
+    path.write_text(path.read_text() + f"\n\ndef _planted():\n    {line}\n")
+    return copy
+
+
+@pytest.mark.parametrize("module, line, expected", [
+    # the pylon analysis reaching up into the study, lazily
+    ("tmflutter.analysis.pylon", "from ..study import run", "upward import: tmflutter.analysis.pylon -> tmflutter.study.run"),
+    ("tmflutter.transfer_matrix", "import tmflutter.identify", "upward import: tmflutter.transfer_matrix -> tmflutter.identify"),
+    # two modules of one layer importing each other
+    ("tmflutter.model.trim", "from . import blade_modes", "import cycle"),
+    ("tmflutter.study.run", "from ..identify import _as_cases", "private name: tmflutter.study.run imports _as_cases"),
+])
+def test_the_check_finds_a_planted_problem(tmp_path, module, line, expected):
+    """The test of the test: each planted import is reported (and the clean tree reports none)."""
+    if expected == "import cycle":  # blade_modes must import trim back for a cycle
+        copy = _planted(tmp_path, module, line)
+        other = copy / "model" / "blade_modes.py"
+        other.write_text(other.read_text() + "\n\ndef _back():\n    from . import trim\n")
+    else:
+        copy = _planted(tmp_path, module, line)
+    found = import_graph.problems(copy)
+    assert any(p.startswith(expected) for p in found), found
+
+
+def test_the_science_below_the_study_imports_no_mujoco():
+    """Reading files, the derivatives, the pylon and aircraft analyses load neither MuJoCo nor
+    numba (they work on a machine that only post-processes)."""
+    light = ["tmflutter.analysis.pylon", "tmflutter.analysis.aircraft.flutter", "tmflutter.analysis.aircraft.build",
+             "tmflutter.io.hdf5", "tmflutter.io.cache", "tmflutter.io.shipped", "tmflutter.transfer_matrix",
+             "tmflutter.derivatives", "tmflutter.inputs.case", "tmflutter.inputs.variants", "tmflutter.inputs.pylon",
+             "tmflutter.present.plots", "tmflutter.study.table", "tmflutter.study.evaluate"]
+    graph = import_graph.edges(PACKAGE_DIR)
+    reach = import_graph.closure(graph, light)
+    assert not [m for m in reach if m.startswith(("tmflutter.model", "tmflutter.identify"))]
+    # the command line imports each command's stages when it runs: `tmflutter --help` loads none
+    code = "import sys\n" + "".join(f"import {m}\n" for m in light + ["tmflutter.cli"]) + \
+        "print(sorted(m for m in ('mujoco', 'numba', 'llvmlite') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_the_package_list_is_the_package_tree():
+    declared = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    tree = {".".join(p.parent.relative_to(ROOT).parts) for p in PACKAGE_DIR.rglob("__init__.py")}
+    assert declared == tree | {"tmflutter.propeller_models", "tmflutter.aircraft_models"}
