@@ -13,7 +13,7 @@ from tmflutter.model.strip_theory import strip_theory_derivatives
 from tmflutter.model.trim import trim_windmilling
 
 from support import case, cases
-from support import strip_theory as independent_strip_theory
+from support import independent_strip_theory
 
 
 def closed_form_quasi_steady(prop, op):

@@ -4,15 +4,19 @@ name and by default."""
 
 import json
 import os
+import re
 import shutil
 import site
 import subprocess
 import sys
+import tomllib
 import zipfile
+from importlib.metadata import packages_distributions
 
 import pytest
 
 from support import ROOT
+from support import import_graph
 
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache",
                                 ".hypothesis", "sensitivity_quick", "sensitivity_paper", "results")
@@ -78,3 +82,26 @@ def test_commands_run_from_anywhere_with_shipped_names(installed):
     run("model", "g5", "--variant", "sweep_plus", "--collective-deg", "30", "--mjcf", "g5.xml")  # shipped variants
     assert (work / "g5.xml").read_text().startswith("<mujoco")
     assert sorted(p.name for p in work.iterdir()) == ["g5.xml", "h.h5"]
+
+
+def _canonical(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def test_every_third_party_import_is_a_declared_dependency():
+    """The venv above takes its dependencies from this environment; that the wheel declares them
+    is checked here: every module outside the standard library that the package imports comes
+    from a distribution of [project.dependencies] (or of the optional extra that the code asks
+    for by name when it is missing)."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    declared = {_canonical(re.split(r"[<>=!~ \[;]", d)[0]) for d in project["dependencies"]}
+    extras = {_canonical(re.split(r"[<>=!~ \[;]", d)[0]) for d in project["optional-dependencies"]["dask"]}
+    providers = packages_distributions()
+    missing = []
+    for top in sorted(import_graph.external_imports(ROOT / "tmflutter")):
+        if top in sys.stdlib_module_names:
+            continue
+        dists = {_canonical(d) for d in providers.get(top, ())}
+        if not dists & (declared | extras):
+            missing.append(f"{top} ({', '.join(sorted(dists)) or 'no installed distribution'})")
+    assert missing == []

@@ -22,6 +22,8 @@ def test_every_import_points_down():
 def test_every_module_has_a_layer():
     for name in import_graph.modules(PACKAGE_DIR):
         import_graph.layer(name)
+    with pytest.raises(KeyError):  # a new top-level module must be given its place
+        import_graph.layer("tmflutter.something_new")
 
 
 def _planted(tmp_path, module: str, line: str):
@@ -40,6 +42,12 @@ def _planted(tmp_path, module: str, line: str):
     # two modules of one layer importing each other
     ("tmflutter.model.trim", "from . import blade_modes", "import cycle"),
     ("tmflutter.study.run", "from ..identify import _as_cases", "private name: tmflutter.study.run imports _as_cases"),
+    ("tmflutter.study.run", "from .. import identify; identify._as_cases([])", "private name: tmflutter.study.run reads"),
+    # other spellings of an upward import
+    ("tmflutter.inputs.case", "import tmflutter.model.trim as trim", "upward import: tmflutter.inputs.case -> tmflutter.model.trim"),
+    ("tmflutter.io.hdf5", "from ..study import report", "upward import: tmflutter.io.hdf5 -> tmflutter.study.report"),
+    ("tmflutter.derivatives", "import importlib; importlib.import_module('tmflutter.cli')",
+     "upward import: tmflutter.derivatives -> tmflutter.cli"),
 ])
 def test_the_check_finds_a_planted_problem(tmp_path, module, line, expected):
     """The test of the test: each planted import is reported (and the clean tree reports none)."""

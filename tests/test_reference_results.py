@@ -12,6 +12,11 @@ from tmflutter.io.hdf5 import write_transfer_matrix
 from support import REFERENCE, assert_same_csv
 
 RTOL = 1e-12
+# Elastic blades start from their static equilibrium, a Newton solve (LAPACK) converged to 1e-11 rad:
+# its last bits follow the arrays' alignment in memory, i.e. the state of the process, so an elastic H
+# is reproducible to ~1e-11 of its largest entry, not to the bit (measured 5e-12 in a clean-clone CI
+# run against a fresh process's 0; rigid blades: bit-identical).
+RTOL_ELASTIC = 1e-10
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 
@@ -31,12 +36,12 @@ def _contents(path) -> dict:
     return out
 
 
-def _assert_same(value, reference, what):
+def _assert_same(value, reference, what, rtol=RTOL):
     a, b = np.asarray(value), np.asarray(reference)
     if a.dtype.kind in "fc":
         assert a.shape == b.shape, what
         scale = max(float(np.max(np.abs(b))), 1e-300) if b.size else 1.0
-        assert np.max(np.abs(a - b), initial=0.0) <= RTOL * scale, what
+        assert np.max(np.abs(a - b), initial=0.0) <= rtol * scale, what
     else:
         assert np.array_equal(a, b), what
 
@@ -50,7 +55,7 @@ def test_identification_file_equals_the_reference(blades, fixture, request, tmp_
     for key in old:
         if key.lstrip("@") in VOLATILE_ATTRIBUTES:
             continue
-        _assert_same(new[key], old[key], key)
+        _assert_same(new[key], old[key], key, RTOL if blades == "rigid" else RTOL_ELASTIC)
 
 
 def test_quick_study_csv_equals_the_reference(quick_study_dir):

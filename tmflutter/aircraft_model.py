@@ -88,6 +88,11 @@ class AircraftModel:
         return len(self.frequency_hz)
 
     @property
+    def spin_sign(self) -> float:
+        """Sign of the rotors' spin along the hub x axis (−1: clockwise seen from the front)."""
+        return float(np.sign(self.rotor_angular_momentum))
+
+    @property
     def omega_rad_s(self) -> np.ndarray:
         return 2 * math.pi * self.frequency_hz
 

@@ -61,9 +61,7 @@ def cmd_identify(args) -> int:
     cases = _load_cases(args)
     for warning in check_operating_points(cases):
         _err(f"tmflutter: warning: {warning}")
-    prop = cases[0].propeller
-    _err(f"identifying {prop.name} / {prop.variant} / {args.blades} / {args.aero} at "
-         f"{', '.join(f'{c.operating_point.airspeed_m_s:g}' for c in cases)} m/s")
+    _err(f"identifying {cases[0].label} at {', '.join(f'{c.operating_point.airspeed_m_s:g}' for c in cases)} m/s")
     tm = identify(cases, jobs=args.jobs, progress=not args.quiet)
     write_transfer_matrix(args.output, tm)
     failed = []
@@ -108,7 +106,7 @@ def cmd_derivatives(args) -> int:
                                "isotropy_error": tm.isotropy_error.tolist()}})
         print(json.dumps(out))
     else:
-        _err(f"{tm.propeller} / {tm.variant} / {tm.blades} / {tm.aero_model}, fit band 0–{d.band_hz:g} Hz")
+        _err(f"{tm.label}, fit band 0–{d.band_hz:g} Hz")
         _err(d.table())
     return 0
 
@@ -132,7 +130,7 @@ def cmd_model(args) -> int:
     collective = _collective(args, case)
     desc = describe_model(prop, collective, args.blades, case.settings)
     write_text(args.mjcf, desc.mjcf)
-    _err(f"wrote {args.mjcf} ({prop.name} / {prop.variant} / {args.blades}, collective "
+    _err(f"wrote {args.mjcf} ({prop.name}/{prop.variant}/{args.blades}, collective "
          f"{collective / DEG_TO_RAD:.4f} deg); view it with: python -m mujoco.viewer --mjcf={args.mjcf}")
     return 0
 
@@ -157,7 +155,7 @@ def cmd_modes(args) -> int:
     if args.json:
         print(modes_json(still, turning, rad_s_to_rpm(omega)))
     else:
-        _err(f"{prop.name} / {prop.variant}: blade modes in vacuum, collective {collective / DEG_TO_RAD:.3f} deg")
+        _err(f"{prop.name}/{prop.variant}: blade modes in vacuum, collective {collective / DEG_TO_RAD:.3f} deg")
         _err(f"{'mode':6s} {'0 rpm':>10s} {f'{rad_s_to_rpm(omega):.0f} rpm':>10s} {'damping':>9s}")
         by_label = {m.label: m for m in turning}
         for m in still:
@@ -191,7 +189,7 @@ def cmd_pylon(args) -> int:
         if args.json:
             print(json.dumps(out))
         else:
-            _err(f"{tm.propeller} / {tm.variant} / {tm.blades} / {tm.aero_model} at {tm.airspeed_m_s[args.op]:.4g} m/s "
+            _err(f"{tm.label} at {tm.airspeed_m_s[args.op]:.4g} m/s "
                  f"on the pylon at f_pitch = {f_pitch:g} Hz, f_yaw = {f_yaw:g} Hz"
                  + (" — STATIC DIVERGENCE" if out["static_divergence"] else ""))
             for m in out["modes"]:
@@ -341,7 +339,7 @@ def cmd_sensitivity(args) -> int:
     if args.json:
         print(json.dumps(table.to_dict()))
     status = 0
-    bad = [f"{r.result.variant}-{r.result.blades}" for r in table.rows if r.result.linearity_error > LINEARITY_LIMIT]
+    bad = [r.configuration.name for r in table.rows if r.result.linearity_error > LINEARITY_LIMIT]
     if bad:
         _err(f"tmflutter: warning: linearity self-check failed for {', '.join(bad)} (see report.md)")
         status = 1
@@ -390,7 +388,7 @@ def cmd_timedomain(args) -> int:
                              f"{op.airspeed_m_s:.4g} m/s, {rad_s_to_rpm(op.rotor_speed_rad_s):.5g} rpm, "
                              f"{op.density_kg_m3:.4g} kg/m^3")
     else:
-        _err(f"identifying H of {prop.name} / {prop.variant} / {args.blades} / {args.aero} at {op.airspeed_m_s:g} m/s "
+        _err(f"identifying H of {case.label} at {op.airspeed_m_s:g} m/s "
              "for the TM prediction")
         tm = identify(case, jobs=args.jobs, progress=not args.quiet)
     if args.sweep is not None:

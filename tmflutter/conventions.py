@@ -20,6 +20,11 @@ def spin_sign(rotation: str) -> float:
     return -1.0 if rotation == "clockwise" else 1.0
 
 
+def angular_momentum(rotation: str, polar_inertia_kg_m2, rotor_speed_rad_s):
+    """σ I_x Ω of a rotor about the hub x axis [kg m²/s] (σ = ``spin_sign``)."""
+    return spin_sign(rotation) * polar_inertia_kg_m2 * rotor_speed_rad_s
+
+
 def whirl_sense(theta, psi, spin: float) -> np.ndarray:
     """'forward' or 'backward' per complex amplitude of hub pitch θ and yaw ψ (arrays broadcast),
     None where the hub does not circle: the sense in which the hub's axis circles in the y–z plane

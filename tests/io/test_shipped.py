@@ -11,7 +11,6 @@ from support import ROOT
 
 @pytest.mark.parametrize("kind, name, repository_file", [
     ("propeller", "g5", "propeller_models/g5.toml"),
-    ("variants", "variants", "propeller_models/variants.toml"),
     ("pylon", "pylon", "aircraft/pylon.toml"),
     ("aircraft parameters", "generic_turboprop", "aircraft/generic_turboprop.toml"),
     ("aircraft model", "generic_turboprop", "aircraft/generic_turboprop.h5"),
@@ -22,10 +21,26 @@ def test_shipped_names_are_the_repository_files(kind, name, repository_file, tmp
     assert name in shipped_names(kind)
 
 
-def test_defaults_are_shipped():
-    assert locate(None, "propeller").name == "g5.toml"
-    assert locate(None, "pylon").name == "pylon.toml"
-    assert locate(None, "aircraft model").name == "generic_turboprop.h5"
+def test_defaults_are_shipped_whatever_the_working_directory_holds(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("g5", "pylon", "generic_turboprop"):
+        (tmp_path / name).write_text("a stray file")
+    assert locate(None, "propeller").read_bytes() == (ROOT / "propeller_models" / "g5.toml").read_bytes()
+    assert locate(None, "pylon").read_bytes() == (ROOT / "aircraft" / "pylon.toml").read_bytes()
+    assert locate(None, "aircraft model").read_bytes() == (ROOT / "aircraft" / "generic_turboprop.h5").read_bytes()
+
+
+def test_a_name_never_resolves_to_a_file_of_another_kind(tmp_path, monkeypatch):
+    """propeller_models/ also holds variants.toml, aircraft/ both the pylon model and the aircraft
+    parameter file: each kind lists and finds only its own."""
+    monkeypatch.chdir(tmp_path)
+    assert shipped_names("propeller") == ["g5"]
+    assert shipped_names("pylon") == ["pylon"]
+    assert shipped_names("aircraft parameters") == ["generic_turboprop"]
+    assert shipped_names("aircraft model") == ["generic_turboprop"]
+    for name, kind in (("variants", "propeller"), ("pylon", "aircraft parameters"), ("generic_turboprop", "pylon")):
+        with pytest.raises(InputError, match="no shipped"):
+            locate(name, kind)
 
 
 def test_a_file_here_wins_over_a_shipped_name(tmp_path, monkeypatch):
@@ -41,16 +56,16 @@ def test_paths_are_taken_as_given(tmp_path):
 
 def test_an_unknown_name_lists_the_shipped_ones():
     with pytest.raises(InputError, match=r"no propeller file 'g6' here and no shipped propeller of that name "
-                                         r"\(shipped: g5"):
+                                         r"\(shipped: g5\)$"):
         locate("g6", "propeller")
-    assert set(KINDS) == {"propeller", "variants", "pylon", "aircraft parameters", "aircraft model"}
+    assert set(KINDS) == {"propeller", "pylon", "aircraft parameters", "aircraft model"}
 
 
 def test_shipped_names_on_the_command_line(tmp_path, monkeypatch, capsys):
     from tmflutter.cli import main
     monkeypatch.chdir(tmp_path)
     assert main(["identify", "g6", "-o", "x.h5"]) == 2
-    assert "no shipped propeller of that name (shipped: g5" in capsys.readouterr().err
+    assert "no shipped propeller of that name (shipped: g5)" in capsys.readouterr().err
     assert main(["model", "g5", "--variant", "CL0_grad_plus", "--collective-deg", "30", "--mjcf", "m.xml"]) == 0
     assert 'model="g5-CL0_grad_plus-rigid"' in (tmp_path / "m.xml").read_text()
     assert main(["pylon", "missing.h5", "--model", "nope"]) == 2

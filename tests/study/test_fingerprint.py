@@ -20,9 +20,12 @@ PACKAGE_DIR = ROOT / "tmflutter"
 
 @pytest.mark.parametrize("entries", [IDENTIFICATION_ENTRIES, EVALUATION_ENTRIES], ids=["identification", "evaluation"])
 def test_fingerprint_modules_are_the_import_closure(entries):
-    """The fingerprint's modules (ast) equal the closure of the bytecode reader of the tests."""
+    """The fingerprint's modules (ast) equal the closure of the bytecode reader of the tests, less
+    the presentation (plots and progress bars: they import nothing of the science)."""
     independent = import_graph.closure(import_graph.edges(PACKAGE_DIR), entries)
-    assert set(fingerprint.imported_closure(entries)) == independent
+    presentation = {m for m in independent if m.startswith("tmflutter.present")}
+    assert presentation  # the identification shows a progress bar and a transfer matrix can plot itself
+    assert set(fingerprint.imported_closure(entries)) == independent - presentation
 
 
 # A child process that runs an identification and an evaluation and reports which package modules
@@ -56,11 +59,12 @@ def test_fingerprint_covers_every_module_the_computation_loads(tmp_path):
     loaded = json.loads(proc.stdout)
     identification = set(fingerprint.imported_closure(IDENTIFICATION_ENTRIES))
     evaluation = set(fingerprint.imported_closure(EVALUATION_ENTRIES))
-    # the child finds the shipped propeller, pylon and aircraft files: where inputs come from, which
-    # the keys hold by their digests
-    lookup = {"tmflutter.io.shipped", "tmflutter.propeller_models", "tmflutter.aircraft_models"}
-    assert set(loaded["identify"]) - lookup <= identification
-    assert set(loaded["evaluate"]) - lookup <= evaluation
+    # left out: the shipped-model packages the child reads its inputs from (the keys hold inputs by
+    # their digests) and the presentation (its progress bar)
+    ignored = {"tmflutter.propeller_models", "tmflutter.aircraft_models", "tmflutter.present",
+               "tmflutter.present.progress"}
+    assert set(loaded["identify"]) - ignored <= identification
+    assert set(loaded["evaluate"]) - ignored <= evaluation
     assert "tmflutter.analysis.aircraft.flutter" in evaluation and "tmflutter.model.kernels" in identification
 
 

@@ -22,12 +22,13 @@ from tmflutter.inputs.case import Case
 from tmflutter.study.definition import Configuration, Study
 from tmflutter.study.evaluate import ConfigurationResult
 from tmflutter.study.report import report, write_outputs
+from tmflutter.study.run import run_study
 from tmflutter.study.table import SensitivityTable
 from tmflutter.study.tasks import IdentificationTask
 from tmflutter.transfer_matrix import combine_operating_points
 
 from support import ROOT, assert_same_csv, cases
-from support.tiny_study import PYLON, run_tiny, tiny_tasks
+from support.tiny_study import PYLON, run_tiny, tiny_inputs, tiny_study, tiny_tasks
 
 @pytest.fixture(scope="module")
 def tiny_serial(tmp_path_factory):
@@ -274,6 +275,20 @@ def test_ctrl_c_keeps_what_the_workers_finish(tiny_serial, tmp_path):
     assert (table.statistics["identifications_reused"], table.statistics["identifications_computed"]) == \
         (cached, 6 - cached)
     _assert_same_results(table, tiny_serial[1])
+
+
+def test_a_configuration_that_cannot_be_made_fails_alone(tmp_path):
+    """Elastic blades of a propeller without stiffness data: that configuration's row says why,
+    the rigid ones run."""
+    inputs = tiny_inputs()
+    prop = inputs.propeller
+    inputs = replace(inputs, propeller=replace(prop, blade=replace(prop.blade, elastic=None)))
+    study = replace(tiny_study(), configurations=(Configuration("nominal", "rigid"), Configuration("nominal", "elastic")),
+                    airspeed_factors=(1.0, 1.2))
+    table = run_study(study, inputs, tmp_path / "s")
+    assert list(table.failures) == ["nominal-elastic"] and "[blade.elastic]" in table.failures["nominal-elastic"]
+    assert math.isfinite(table.row("nominal", "rigid").result.omega_stab_rad_s)
+    assert "failed: identification: elastic blades need" in table.to_csv().splitlines()[2]
 
 
 def test_one_study_per_directory(tmp_path):

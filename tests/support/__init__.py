@@ -1,5 +1,5 @@
 """Shared helpers of the tests: paths of the checkout and a shorthand for cases.  The independent
-references live beside this module: ``strip_theory`` (quasi-steady strip theory from the propeller
+references live beside this module: ``independent_strip_theory`` (quasi-steady strip theory from the propeller
 data alone), ``goland`` (Goland's wing), ``loads_kernel`` (DLR's p-k on given matrices) and
 ``import_graph`` (the package's imports read from its source)."""
 

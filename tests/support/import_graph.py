@@ -44,13 +44,25 @@ def _code_objects(code):
             yield from _code_objects(const)
 
 
-def imports(name: str, path: Path, known: set[str]) -> list[tuple[str, tuple[str, ...]]]:
-    """(imported package module, names taken from it) for every import statement of one module."""
+def _scan(name: str, path: Path, known: set[str]):
+    """The imports of one module — (package module, names taken from it) per import statement,
+    ``importlib.import_module("tmflutter…")`` included — and the private attributes it reads from
+    package modules it has imported (``from . import x`` then ``x._y``)."""
     is_package = path.name == "__init__.py"
-    found = []
+    found, private = [], []
     for code in _code_objects(compile(path.read_text(), str(path), "exec")):
-        stack = []
+        if "import_module" in code.co_names:
+            found += [(c, ()) for c in code.co_consts if isinstance(c, str) and c in known]
+        stack, modules, pending, last_module = [], set(), None, False
         for ins in dis.get_instructions(code):
+            if ins.opname.startswith("STORE_") and pending is not None:
+                modules.add(ins.argval)  # a name bound to an imported package module
+            pending = None
+            if ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and last_module and str(ins.argval).startswith("_") \
+                    and not str(ins.argval).startswith("__"):
+                private.append(ins.argval)
+            last_module = ins.opname in ("LOAD_GLOBAL", "LOAD_NAME", "LOAD_FAST", "LOAD_DEREF") and \
+                ins.argval in modules
             if ins.opname == "LOAD_CONST":
                 stack.append(ins.argval)
                 continue
@@ -63,8 +75,38 @@ def imports(name: str, path: Path, known: set[str]) -> list[tuple[str, tuple[str
                     target = ".".join(base + ([target] if target else []))
                 if target == PACKAGE or target.startswith(PACKAGE + "."):
                     found.append((target, tuple(fromlist)))
+                    if not fromlist:
+                        pending = target
+                    current = target
+                else:
+                    current = None
+            elif ins.opname == "IMPORT_FROM" and current is not None and f"{current}.{ins.argval}" in known:
+                pending = f"{current}.{ins.argval}"
             stack = []
-    return found
+    return found, private
+
+
+def external_imports(package_dir: Path) -> set[str]:
+    """Top-level names of every module outside the package that the package imports anywhere."""
+    out = set()
+    for path in modules(package_dir).values():
+        for code in _code_objects(compile(path.read_text(), str(path), "exec")):
+            stack = []
+            for ins in dis.get_instructions(code):
+                if ins.opname == "LOAD_CONST":
+                    stack.append(ins.argval)
+                    continue
+                if ins.opname == "IMPORT_NAME" and len(stack) >= 2 and not stack[-2] and ins.argval:
+                    top = ins.argval.split(".")[0]
+                    if top != PACKAGE:
+                        out.add(top)
+                stack = []
+    return out
+
+
+def imports(name: str, path: Path, known: set[str]) -> list[tuple[str, tuple[str, ...]]]:
+    """(imported package module, names taken from it) for every import of one module."""
+    return _scan(name, path, known)[0]
 
 
 def edges(package_dir: Path) -> dict[str, set[str]]:
@@ -87,22 +129,28 @@ def edges(package_dir: Path) -> dict[str, set[str]]:
 
 
 def private_imports(package_dir: Path) -> list[str]:
-    """``module imports _name from other`` for every private name imported across modules."""
+    """``module imports _name from other`` for every private name imported across modules, and
+    ``module reads _name of other`` for a private attribute of an imported package module."""
     mods = modules(package_dir)
     bad = []
     for name, path in mods.items():
-        for target, fromlist in imports(name, path, set(mods)):
+        found, private = _scan(name, path, set(mods))
+        for target, fromlist in found:
             for x in fromlist:
                 if x.startswith("_") and not x.startswith("__") and target != name:
                     bad.append(f"{name} imports {x} from {target}")
+        bad += [f"{name} reads {x} of an imported package module" for x in private]
     return bad
 
 
 def layer(name: str) -> int:
+    """The layer of a module: that of the longest name of ``LAYERS`` it is or lies under (the
+    package itself, ``tmflutter``, only by its own name)."""
     best, rank = -1, None
     for k, group in enumerate(LAYERS):
         for prefix in group:
-            if (name == prefix or name.startswith(prefix + ".")) and len(prefix) > best:
+            under = name.startswith(prefix + ".") and prefix != PACKAGE
+            if (name == prefix or under) and len(prefix) > best:
                 best, rank = len(prefix), k
     if rank is None:
         raise KeyError(f"{name} belongs to no layer")

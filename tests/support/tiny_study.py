@@ -1,11 +1,10 @@
 """A tiny sensitivity study (two rigid configurations at three airspeeds, coarse settings: seconds,
 not minutes) for the study's tests — also run in child processes that the tests kill."""
 
-from tmflutter.inputs.case import Case
 from tmflutter.study.definition import Configuration, Study, StudyInputs
 from tmflutter.study.run import run_study
 from tmflutter.study.table import SensitivityTable
-from tmflutter.study.tasks import IdentificationTask
+from tmflutter.study.tasks import study_tasks
 
 from support import AIRCRAFT_MODEL as AIRCRAFT
 from support import G5, ROOT, VARIANTS
@@ -26,15 +25,7 @@ def tiny_inputs() -> StudyInputs:
 
 def tiny_tasks():
     """The tiny study's identification tasks, per configuration (as run_study makes them)."""
-    from tmflutter.inputs.variants import find_variant
-    study, inputs = tiny_study(), tiny_inputs()
-    out = []
-    for c in study.configurations:
-        prop = find_variant(inputs.variants, c.variant).apply(inputs.propeller, c.blades)
-        settings = study.settings(inputs.settings, c.blades)
-        out.append((c, [IdentificationTask(c, Case(prop, op, c.blades, study.aero_model, settings))
-                        for op in study.operating_points(prop)]))
-    return out
+    return list(study_tasks(tiny_study(), tiny_inputs())[0].items())
 
 
 def run_tiny(out, jobs=1, scheduler=None, on_identified=None) -> SensitivityTable:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..conventions import finite_or_none, spin_sign, whirl_sense
+from ..conventions import angular_momentum, finite_or_none, spin_sign, whirl_sense
 from ..errors import InputError
 from ..inputs.pylon import PylonModel
 from ..transfer_matrix import TransferMatrix
@@ -44,7 +44,7 @@ def generalized_aero(tm: TransferMatrix, pivot_distance_m: float, op: int = 0) -
 def gyroscopic(tm: TransferMatrix, op: int = 0) -> np.ndarray:
     """G (2, 2) with the rotor's gyroscopic moments −G q̇ on the left-hand side: M_θ = −σ I_x Ω ψ̇,
     M_ψ = σ I_x Ω θ̇."""
-    h = spin_sign(tm.rotation) * tm.polar_inertia_kg_m2 * tm.rotor_speed_rad_s[op]
+    h = angular_momentum(tm.rotation, tm.polar_inertia_kg_m2, tm.rotor_speed_rad_s[op])
     return np.array([[0.0, h], [-h, 0.0]])
 
 

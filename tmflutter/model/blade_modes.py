@@ -21,8 +21,8 @@ import numpy as np
 from ..inputs.case import check_blade_model
 from ..inputs.propeller import Propeller
 from ..inputs.settings import IdentificationSettings
-from .mjmodel import CompiledModel, build_model
 from ..present.progress import Progress
+from .mjmodel import CompiledModel, build_model
 from .simulate import steady_state
 
 KINDS = ("oop", "ip", "tor")

@@ -8,6 +8,7 @@ results' ``.plot()`` methods can import this module without a cycle.
 from __future__ import annotations
 
 import math
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -58,7 +59,7 @@ def plot_transfer_matrix(tm, op: int = 0, entries=None, axes=None, fit_band_hz: 
     axes[0, 0].set_ylabel("|H| / (q∞S), /(q∞SD) [1/rad]")
     axes[1, 0].set_ylabel("phase [deg]")
     axes[0, 0].figure.suptitle(
-        f"{tm.propeller} / {tm.variant} / {tm.blades} / {tm.aero_model}: V = {tm.airspeed_m_s[op]:.4g} m/s, "
+        f"{tm.label}: V = {tm.airspeed_m_s[op]:.4g} m/s, "
         f"{rad_s_to_rpm(tm.rotor_speed_rad_s[op]):.5g} rpm, fit band (shaded) 0–{d.band_hz:g} Hz", fontsize=10)
     return axes
 

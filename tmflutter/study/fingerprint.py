@@ -4,6 +4,9 @@ A cache key holds the SHA-256 of the source of every tmflutter module that the c
 module imports, directly or through others, at module level or inside functions — read from the
 source (``ast``), so a module added, moved or imported lazily is covered without a hand-kept list.
 A changed formula therefore never answers from a stale cache; a comment edit costs a recompute.
+Presentation (``tmflutter.present``: plots and progress bars) is left out: it imports nothing of the
+science (``tests/test_layout.py``), so it cannot change a number, and editing a plot does not
+recompute a study.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1]
 # identification only by its inputs).
 IDENTIFICATION_ENTRIES = ("tmflutter.identify", "tmflutter.io.hdf5")
 EVALUATION_ENTRIES = IDENTIFICATION_ENTRIES + ("tmflutter.study.evaluate", "tmflutter.io.cache")
+PRESENTATION = "tmflutter.present"
 
 
 def module_path(name: str, package_dir: Path = PACKAGE_DIR) -> Path:
@@ -74,11 +78,12 @@ def direct_imports(name: str, package_dir: Path = PACKAGE_DIR) -> set[str]:
 
 
 def imported_closure(entries, package_dir: Path = PACKAGE_DIR) -> tuple[str, ...]:
-    """``entries`` and every package module they import, transitively (sorted)."""
+    """``entries`` and every package module they import, transitively, presentation left out
+    (sorted)."""
     seen, todo = set(), list(entries)
     while todo:
         name = todo.pop()
-        if name in seen:
+        if name in seen or name == PRESENTATION or name.startswith(PRESENTATION + "."):
             continue
         seen.add(name)
         parts = name.split(".")

@@ -16,18 +16,17 @@ from pathlib import Path
 
 from ..errors import InputError, TmflutterError
 from ..identify import inputs_digest
-from ..inputs.variants import find_variant
 from ..io.cache import read_cached_result, read_cached_transfer_matrix
 from ..io.files import directory_lock, ensure_directory, remove_partial_files, write_json
 from ..io.hdf5 import write_transfer_matrix
 from ..present.progress import Progress
 from ..transfer_matrix import combine_operating_points
-from ..inputs.case import Case
 from .definition import Configuration, Study, StudyInputs
 from .evaluate import ConfigurationResult
 from .runners import make_runner
 from .table import SensitivityTable
-from .tasks import IdentificationTask, evaluation_key, expected_fingerprints, run_evaluation, run_identification
+from .tasks import (IdentificationTask, evaluation_key, expected_fingerprints, run_evaluation, run_identification,
+                    study_tasks)
 
 
 def run_study(study: Study, inputs: StudyInputs, out_dir: str | Path, jobs: int = 1, scheduler: str | None = None,
@@ -73,25 +72,21 @@ class StudyRun:
     """
 
     def __init__(self, study: Study, inputs: StudyInputs, out: Path, on_identified=None):
+        self.t0 = time.perf_counter()
         self.study, self.inputs, self.on_identified = study, inputs, on_identified
         self.cache_tm = ensure_directory(out / "cache" / "identify")
         self.cache_ev = ensure_directory(out / "cache" / "evaluate")
         self.tm_dir = ensure_directory(out / "transfer_matrices")
         for folder in (self.cache_tm, self.cache_ev, self.tm_dir, out):
             remove_partial_files(folder)  # left by a run killed while writing
-        self.tasks: dict = {}
-        for config in study.configurations:
-            prop = find_variant(inputs.variants, config.variant).apply(inputs.propeller, config.blades)
-            settings = study.settings(inputs.settings, config.blades)
-            self.tasks[config] = [IdentificationTask(config, Case(prop, op, config.blades, study.aero_model, settings))
-                                  for op in study.operating_points(prop)]
+        self.tasks, self.failures = study_tasks(study, inputs)
         self.stats = {"identifications_computed": 0, "identifications_reused": 0, "evaluations_computed": 0,
                       "evaluations_reused": 0,
                       "task_s": {"identify_rigid": 0.0, "identify_elastic": 0.0, "derivatives": 0.0, "pylon": 0.0,
                                  "aircraft": 0.0}}
         self.identified: dict = {}
         self.results: dict = {}
-        self.failures: dict = {}
+        self.remaining: dict = {}
         self.pending: dict = {}
         self.expected_code = expected_fingerprints()
         self.runner = None
@@ -196,7 +191,6 @@ class StudyRun:
 
     def run(self, jobs: int, scheduler: str | None, progress: bool) -> SensitivityTable:
         """Compute what the cache does not hold, on the runner that ``jobs``/``scheduler`` select."""
-        t0 = time.perf_counter()
         todo = self.reuse_cached_identifications()
         n_tasks = sum(len(t) for t in self.tasks.values())
         self.runner = make_runner(jobs, scheduler)
@@ -222,5 +216,5 @@ class StudyRun:
         finally:
             self.bar.close()
             self.runner.close()
-        self.stats["wall_s"] = time.perf_counter() - t0
+        self.stats["wall_s"] = time.perf_counter() - self.t0
         return SensitivityTable.from_results(self.study, self.results, self.failures, self.stats)

@@ -120,6 +120,8 @@ def _check_reachable(address: str) -> None:
     if not address.startswith("tcp://"):
         return
     host, _, port = address[len("tcp://"):].rpartition(":")
+    if not port.isdigit():
+        return  # no port given: Dask's own default, and its own error
     try:
         with socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=5):
             pass

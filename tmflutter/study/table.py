@@ -4,8 +4,8 @@ blade of its blade model, the antisymmetry check of the ± pairs, CSV and JSON f
 from __future__ import annotations
 
 import csv
-import io
 import math
+from io import StringIO
 from dataclasses import asdict, dataclass, field
 
 from ..conventions import finite_or_none
@@ -144,7 +144,7 @@ class SensitivityTable:
             if isinstance(x, float):
                 return "" if not math.isfinite(x) else repr(x)
             return str(x)
-        buffer = io.StringIO()
+        buffer = StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow(self.CSV_COLUMNS)
         by_config = {r.configuration: r for r in self.rows}

@@ -11,11 +11,13 @@ import time
 from dataclasses import asdict, dataclass
 
 from ..aircraft_model import AircraftModel
+from ..errors import InputError
 from ..identify import identify, inputs_digest
 from ..inputs.case import Case
 from ..inputs.pylon import PylonModel
+from ..inputs.variants import find_variant
 from ..transfer_matrix import TransferMatrix
-from .definition import Configuration
+from .definition import Configuration, Study, StudyInputs
 from .evaluate import ConfigurationResult, evaluate_configuration
 from .fingerprint import EVALUATION_ENTRIES, IDENTIFICATION_ENTRIES, code_fingerprint
 
@@ -45,6 +47,23 @@ class IdentificationTask:
     def cost(self) -> float:
         """Rough relative run time, for scheduling the long ones first."""
         return 10.0 if self.configuration.blades == "elastic" else 1.0
+
+
+def study_tasks(study: Study, inputs: StudyInputs) -> tuple[dict, dict]:
+    """The identification tasks of each configuration of ``study`` (one per operating point), and
+    the configurations whose case cannot be made (name → why, e.g. elastic blades of a propeller
+    without stiffness data): those fail on their own, the others run."""
+    tasks, failures = {}, {}
+    for config in study.configurations:
+        prop = find_variant(inputs.variants, config.variant).apply(inputs.propeller, config.blades)
+        settings = study.settings(inputs.settings, config.blades)
+        try:
+            tasks[config] = [IdentificationTask(config, Case(prop, op, config.blades, study.aero_model, settings))
+                             for op in study.operating_points(prop)]
+        except InputError as exc:
+            tasks[config] = []
+            failures[config.name] = f"identification: {exc}"
+    return tasks, failures
 
 
 def run_identification(task: IdentificationTask) -> tuple[TransferMatrix, float, str]:

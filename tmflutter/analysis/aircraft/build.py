@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ...aircraft_model import HUB_FROM_MODEL, AircraftModel
-from ...conventions import spin_sign
+from ...conventions import angular_momentum
 from ...errors import InputError
 from ...inputs.toml import TomlTable, name_errors_by_file
 from ...io.files import read_text, read_toml
@@ -261,7 +261,7 @@ def _assemble(b: _Builder, aircraft: _AircraftTable, rotor: dict, text: str) -> 
                                       aircraft.reference_chord_m)
     hub_shapes = np.array([HUB_FROM_MODEL @ modes.at(i) for _, i in b.hubs])
     damping = np.where(rigid, 0.0, aircraft.modal_damping_ratio)
-    h = spin_sign(rotor["rotation"]) * rotor["polar_inertia_kg_m2"] * rotor["rotor_speed_rad_s"]
+    h = angular_momentum(rotor["rotation"], rotor["polar_inertia_kg_m2"], rotor["rotor_speed_rad_s"])
     return AircraftModel(aircraft.name, modes.omega_rad_s / (2 * math.pi), tuple(labels), rigid, damping,
                          aircraft.k_red, ga.Q_hh, aircraft.reference_chord_m, aircraft.mach,
                          tuple(n for n, _ in b.hubs), hub_shapes, gyroscopic_matrix(hub_shapes, h), h, text)

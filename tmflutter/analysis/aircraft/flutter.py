@@ -10,7 +10,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ...aircraft_model import AircraftModel
-from ...conventions import finite_or_none, spin_sign, whirl_sense
+from ...conventions import angular_momentum, finite_or_none, whirl_sense
 from ...errors import InputError
 from ...transfer_matrix import TransferMatrix
 from ..flutter import AerodynamicLoads, FlutterSweep, FrequencyTable, ReducedFrequencyTable, pk_sweep
@@ -37,7 +37,7 @@ class PropellerCoupling:
         n_op = len(self.V)
         self._weights = CubicSpline(self.V, np.eye(n_op), axis=0) if n_op >= 4 else None
         self.allow = allow_extrapolation
-        h = spin_sign(tm.rotation) * tm.polar_inertia_kg_m2 * np.asarray(tm.rotor_speed_rad_s)
+        h = angular_momentum(tm.rotation, tm.polar_inertia_kg_m2, np.asarray(tm.rotor_speed_rad_s))
         if np.any(np.abs(h - model.rotor_angular_momentum) > 0.02 * abs(model.rotor_angular_momentum)):
             raise InputError(f"the propeller's rotor (σ I_x Ω = {h[0]:.5g} kg m²/s) is not the one the aircraft model "
                              f"was built with ({model.rotor_angular_momentum:.5g}): rebuild the model for this propeller")
@@ -79,7 +79,7 @@ class _WeightedTables:
 def hub_whirl(model: AircraftModel, vector: np.ndarray) -> list[str | None]:
     """Whirl direction of a mode shape at each hub: the sense in which the hub's axis circles
     (hub pitch θ, yaw ψ), against the rotor's; None where the hub does not move."""
-    spin = np.sign(model.rotor_angular_momentum)
+    spin = model.spin_sign
     out = []
     for phi in model.hub_shapes:
         x = phi @ vector
