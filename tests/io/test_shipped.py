@@ -70,3 +70,15 @@ def test_shipped_names_on_the_command_line(tmp_path, monkeypatch, capsys):
     assert 'model="g5-CL0_grad_plus-rigid"' in (tmp_path / "m.xml").read_text()
     assert main(["pylon", "missing.h5", "--model", "nope"]) == 2
     assert "no pylon model file 'nope'" in capsys.readouterr().err
+
+
+def test_a_checkout_that_is_not_installed_finds_its_models(monkeypatch):
+    """On the path but not installed (or installed before the models became package data), the
+    shipped models are the checkout's own directories."""
+    import tmflutter.io.shipped as shipped
+
+    def not_installed(package):
+        raise ModuleNotFoundError(package)
+    monkeypatch.setattr(shipped.resources, "files", not_installed)
+    assert shipped.shipped_directory("propeller") == ROOT / "propeller_models"
+    assert locate("generic_turboprop", "aircraft model") == ROOT / "aircraft" / "generic_turboprop.h5"
