@@ -17,6 +17,9 @@ RTOL = 1e-12
 # is reproducible to ~1e-11 of its largest entry, not to the bit (measured 5e-12 in a clean-clone CI
 # run against a fresh process's 0; rigid blades: bit-identical).
 RTOL_ELASTIC = 1e-10
+# The isotropy self-check is itself a rounding-level quantity (a 1e-9 relative difference of two equal
+# derivatives); with elastic blades it varies by 7e-11 between process states (measured in CI).
+ISOTROPY_ATOL = 1e-9
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 
@@ -36,12 +39,12 @@ def _contents(path) -> dict:
     return out
 
 
-def _assert_same(value, reference, what, rtol=RTOL):
+def _assert_same(value, reference, what, rtol=RTOL, atol=0.0):
     a, b = np.asarray(value), np.asarray(reference)
     if a.dtype.kind in "fc":
         assert a.shape == b.shape, what
         scale = max(float(np.max(np.abs(b))), 1e-300) if b.size else 1.0
-        assert np.max(np.abs(a - b), initial=0.0) <= rtol * scale, what
+        assert np.max(np.abs(a - b), initial=0.0) <= max(rtol * scale, atol), what
     else:
         assert np.array_equal(a, b), what
 
@@ -55,7 +58,10 @@ def test_identification_file_equals_the_reference(blades, fixture, request, tmp_
     for key in old:
         if key.lstrip("@") in VOLATILE_ATTRIBUTES:
             continue
-        _assert_same(new[key], old[key], key, RTOL if blades == "rigid" else RTOL_ELASTIC)
+        if blades == "rigid":
+            _assert_same(new[key], old[key], key)
+        else:
+            _assert_same(new[key], old[key], key, RTOL_ELASTIC, ISOTROPY_ATOL if "isotropy" in key else 0.0)
 
 
 def test_quick_study_csv_equals_the_reference(quick_study_dir):
