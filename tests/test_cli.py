@@ -141,7 +141,7 @@ def test_argument_errors_are_one_line(workdir, capsys, argv, message):
     (["identify", "{toml}", "--quiet", "-o", "/proc/H.h5"], "cannot write /proc/H.h5"),
     (["identify", "{toml}", "--quiet", "-o", "{dir}/missing/H.h5"], "does not exist"),
     (["identify", "{toml}", "--quiet", "-o", ""], "not a file name"),
-    (["model", "{toml}", "--mjcf", "{dir}"], "not a file name"),
+    (["model", "{toml}", "--mjcf", "{dir}"], "it is a directory"),
     (["identify", "{toml}", "--quiet", "--rpm", "20000", "-o", "{dir}/H.h5"], "lower the time step"),
     (["identify", "{toml}", "--quiet", "--variants", "{dir}/nope.toml", "-o", "{dir}/H.h5"], "does not exist"),
 ])

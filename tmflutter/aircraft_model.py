@@ -10,11 +10,26 @@ rotation).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
+
 HUB_FROM_MODEL = np.diag([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _real_array(values, name: str, ndim: int) -> np.ndarray:
+    """A finite real array of ``ndim`` dimensions, or an ``InputError`` naming ``name``."""
+    a = np.asarray(values)
+    if a.ndim != ndim or a.dtype.kind not in "fi" or not np.all(np.isfinite(a)):
+        raise InputError(f"{name} must be a finite real array of {ndim} dimension(s)")
+    return a.astype(float)
 
 
 @dataclass(frozen=True)
@@ -82,6 +97,47 @@ class AircraftModel:
     gyroscopic: np.ndarray
     rotor_angular_momentum: float
     parameters: str = ""
+
+    def __post_init__(self):
+        """Every field against the rules the builder writes it by (whether built or read)."""
+        if not isinstance(self.name, str):
+            raise InputError(f"name must be text, got {self.name!r}")
+        f = _real_array(self.frequency_hz, "frequency_hz", 1)
+        n = len(f)
+        if n < 1 or np.any(f < 0.0) or np.any(f > 1e5):
+            raise InputError("frequency_hz must hold one or more frequencies in [0, 1e5] Hz")
+        if len(self.labels) != n or not all(isinstance(x, str) for x in self.labels):
+            raise InputError(f"labels must be {n} texts, one per mode")
+        rigid = np.asarray(self.rigid)
+        if rigid.shape != (n,) or rigid.dtype != bool:
+            raise InputError(f"rigid must be {n} booleans, one per mode")
+        zeta = _real_array(self.damping_ratio, "damping_ratio", 1)
+        if zeta.shape != (n,) or np.any(zeta < 0.0) or np.any(zeta >= 1.0):
+            raise InputError(f"damping_ratio must be {n} numbers in [0, 1), one per mode")
+        k = _real_array(self.k_red, "k_red", 1)
+        if len(k) < 2 or k[0] != 0.0 or np.any(np.diff(k) <= 0.0):
+            raise InputError("k_red must start at 0 and increase (at least two reduced frequencies)")
+        Q = np.asarray(self.Q_gen)
+        if Q.dtype.kind != "c" or Q.shape != (len(k), n, n) or not np.all(np.isfinite(Q)):
+            raise InputError(f"Q_gen must be a finite complex array of shape {(len(k), n, n)}")
+        c, mach = self.reference_chord_m, self.mach
+        if not (_is_real(c) and 0.0 < c <= 100.0):
+            raise InputError(f"reference_chord_m must be a number in (0, 100] m, got {c!r}")
+        if not (_is_real(mach) and 0.0 <= mach < 0.9):
+            raise InputError(f"mach must be a number in [0, 0.9), got {mach!r}")
+        if not all(isinstance(x, str) for x in self.hub_names):
+            raise InputError("hub_names must be texts")
+        shapes = _real_array(self.hub_shapes, "hub_shapes", 3)
+        if shapes.shape != (len(self.hub_names), 6, n):
+            raise InputError(f"hub_shapes must have shape {(len(self.hub_names), 6, n)}, got {shapes.shape}")
+        G = _real_array(self.gyroscopic, "gyroscopic", 2)
+        if G.shape != (n, n) or np.max(np.abs(G + G.T), initial=0.0) > 1e-9 * max(np.max(np.abs(G), initial=0.0), 1.0):
+            raise InputError(f"the gyroscopic matrix G_gen must be skew ({n} × {n})")
+        h = self.rotor_angular_momentum
+        if not (_is_real(h) and math.isfinite(h) and 0.0 < abs(h) < 1e9):
+            raise InputError(f"rotor_angular_momentum_kg_m2_s must be a non-zero number (σ I_x Ω), got {h!r}")
+        if not isinstance(self.parameters, str):
+            raise InputError("parameters_toml must be text")
 
     @property
     def n_modes(self) -> int:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 import numpy as np
@@ -22,6 +23,40 @@ from .errors import InputError, TmflutterError
 def _err(*lines: str) -> None:
     for line in lines:
         print(line, file=sys.stderr)
+
+
+def _print_json(out) -> None:
+    """One JSON object on stdout; never NaN or Infinity (the results give None where a number does
+    not exist — anything else non-finite is refused)."""
+    try:
+        text = json.dumps(out, allow_nan=False)
+    except ValueError:
+        raise InputError("the result holds a non-finite number: refusing to print it as JSON") from None
+    print(text)
+
+
+# Arguments that name input files (with the kind of shipped model a bare name stands for): an output
+# may be none of them.
+_INPUT_ARGUMENTS = (("propeller", "propeller"), ("variants", None), ("file", None), ("overlay", None),
+                    ("reference", None), ("transfer_matrix", None), ("parameters", "aircraft parameters"),
+                    ("pylon_model", "pylon"), ("aircraft_model", "aircraft model"))
+
+
+def _inputs(args) -> list:
+    """The input files of a command line (shipped names resolved)."""
+    from .io.shipped import locate
+    out = []
+    arguments = list(_INPUT_ARGUMENTS) + [("model", "aircraft model" if args.command == "aircraft" else "pylon")]
+    for name, kind in arguments:
+        value = getattr(args, name, None)
+        for given in value if isinstance(value, list) else [value]:
+            if not given:
+                continue
+            try:
+                out.append(locate(given, kind) if kind else Path(given))
+            except InputError:
+                out.append(Path(given))  # refused by its reader, later
+    return out
 
 
 def _load_cases(args) -> list:
@@ -42,6 +77,8 @@ def _load_cases(args) -> list:
     rotor_speed = rpm_to_rad_s(args.rpm) if getattr(args, "rpm", None) is not None else ref.rotor_speed_rad_s
     density = args.density if getattr(args, "density", None) is not None else ref.density_kg_m3
     speeds = getattr(args, "airspeed", None) or [ref.airspeed_m_s]
+    if len(set(speeds)) != len(speeds):
+        raise InputError("--airspeed lists an airspeed twice: each operating point once")
     ops = [OperatingPoint(airspeed_m_s=v, rotor_speed_rad_s=rotor_speed, density_kg_m3=density,
                           speed_of_sound_m_s=ref.speed_of_sound_m_s) for v in speeds]
     if getattr(args, "timestep", None) is not None:
@@ -55,9 +92,9 @@ def cmd_identify(args) -> int:
     from .identify import check_operating_points, identify
     from .io.files import check_writable
     from .io.hdf5 import write_transfer_matrix
-    from .transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT
+    from .transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT, RESOLUTION_LIMIT, response_resolution
     from .units import DEG_TO_RAD
-    check_writable(args.output)
+    check_writable(args.output, _inputs(args))
     cases = _load_cases(args)
     for warning in check_operating_points(cases):
         _err(f"tmflutter: warning: {warning}")
@@ -65,6 +102,7 @@ def cmd_identify(args) -> int:
     tm = identify(cases, jobs=args.jobs, progress=not args.quiet)
     write_transfer_matrix(args.output, tm)
     failed = []
+    resolution = response_resolution(tm)
     for k in range(tm.n_operating_points):
         lin, iso = tm.linearity_error[k], tm.isotropy_error[k]
         _err(f"V = {tm.airspeed_m_s[k]:7.4g} m/s: collective {tm.collective_rad[k] / DEG_TO_RAD:8.4f} deg, "
@@ -74,6 +112,9 @@ def cmd_identify(args) -> int:
             failed.append(f"linearity {100 * lin:.2f} % > {100 * LINEARITY_LIMIT:g} % at V = {tm.airspeed_m_s[k]:.4g} m/s")
         if iso > ISOTROPY_LIMIT:
             failed.append(f"isotropy {100 * iso:.2f} % > {100 * ISOTROPY_LIMIT:g} % at V = {tm.airspeed_m_s[k]:.4g} m/s")
+        if not resolution[k] >= RESOLUTION_LIMIT:
+            failed.append(f"the aerodynamic response is {resolution[k]:.2g} of the inertial one (below "
+                          f"{RESOLUTION_LIMIT:g}: nothing above rounding) at V = {tm.airspeed_m_s[k]:.4g} m/s")
     _err(tm.derivatives().table())
     _err(f"wrote {args.output}")
     if failed:
@@ -87,7 +128,7 @@ def cmd_derivatives(args) -> int:
     if args.op is not None and not args.plot:
         raise InputError("--op selects the operating point of --plot; give --plot too")
     if args.plot:
-        _check_plot_path(args.plot)
+        _check_plot_path(args.plot, args)
     tm = read_transfer_matrix(args.file)
     f_max = tm.frequency_hz[-1]
     if args.band is not None and args.band > f_max:
@@ -104,7 +145,7 @@ def cmd_derivatives(args) -> int:
                     "aero_model": tm.aero_model,
                     "checks": {"linearity_error": tm.linearity_error.tolist(),
                                "isotropy_error": tm.isotropy_error.tolist()}})
-        print(json.dumps(out))
+        _print_json(out)
     else:
         _err(f"{tm.label}, fit band 0–{d.band_hz:g} Hz")
         _err(d.table())
@@ -124,7 +165,7 @@ def cmd_model(args) -> int:
     from .io.files import check_writable, write_text
     from .model.mjmodel import describe_model
     from .units import DEG_TO_RAD
-    check_writable(args.mjcf)
+    check_writable(args.mjcf, _inputs(args))
     case = _load_cases(args)[0]
     prop = case.propeller
     collective = _collective(args, case)
@@ -139,7 +180,7 @@ def cmd_modes(args) -> int:
     from .model.blade_modes import blade_modes, campbell, modes_json
     from .units import DEG_TO_RAD, rad_s_to_rpm, rpm_to_rad_s
     if args.plot:
-        _check_plot_path(args.plot)
+        _check_plot_path(args.plot, args)
     args.blades = "elastic"
     case = _load_cases(args)[0]
     prop, settings = case.propeller, case.settings
@@ -175,7 +216,7 @@ def cmd_pylon(args) -> int:
     if args.overlay and not args.plot:
         raise InputError("--overlay draws on the map of --plot; give --plot too")
     if args.plot:
-        _check_plot_path(args.plot)
+        _check_plot_path(args.plot, args)
     model = PylonModel.from_toml(args.model)
     tm = read_transfer_matrix(args.file)
     _check_op(args.op, tm, args.file)
@@ -187,7 +228,7 @@ def cmd_pylon(args) -> int:
         if not all(m["converged"] for m in out["modes"]):
             raise InputError(f"the p-k iteration did not converge at f_pitch = {f_pitch:g} Hz, f_yaw = {f_yaw:g} Hz")
         if args.json:
-            print(json.dumps(out))
+            _print_json(out)
         else:
             _err(f"{tm.label} at {tm.airspeed_m_s[args.op]:.4g} m/s "
                  f"on the pylon at f_pitch = {f_pitch:g} Hz, f_yaw = {f_yaw:g} Hz"
@@ -222,7 +263,7 @@ def cmd_pylon(args) -> int:
     for warning in warnings:
         _err(f"tmflutter: warning: {warning}")
     if args.json:
-        print(json.dumps(out))
+        _print_json(out)
     else:
         if math.isfinite(smap.f_stab_hz):
             _err(f"{smap.label}: ω_stab = {smap.omega_stab_rad_s:.4f} rad/s (f_stab = {smap.f_stab_hz:.4f} Hz), "
@@ -240,7 +281,7 @@ def cmd_build_aircraft(args) -> int:
     from .io.hdf5 import write_aircraft_model
     from .model.mjmodel import build_model
     from .model.trim import trim_windmilling
-    check_writable(args.output)
+    check_writable(args.output, _inputs(args))
     prop, settings = load_propeller(args.propeller)
     trim = trim_windmilling(Case(prop, prop.reference, "rigid", "quasi-steady", settings))
     cm = build_model(prop, trim.collective_rad, "rigid", settings)
@@ -261,9 +302,10 @@ def _speeds(text: str):
     try:
         start, stop, step = (float(x) for x in text.split(":"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not START:STOP:STEP") from None
-    if not (0 <= start < stop and step > 0 and (stop - start) / step <= 5000):
-        raise argparse.ArgumentTypeError(f"{text!r}: need 0 ≤ START < STOP, STEP > 0 and at most 5000 speeds")
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} is not START:STOP:STEP") from None
+    if not (0 <= start < stop <= 1000.0 and step > 0 and (stop - start) / step <= 5000):
+        raise argparse.ArgumentTypeError(f"{_quoted(text)}: need 0 ≤ START < STOP ≤ 1000 m/s, STEP > 0 and at most "
+                                         "5000 speeds")
     return np.arange(start, stop + 0.5 * step, step)
 
 
@@ -271,7 +313,9 @@ def cmd_aircraft(args) -> int:
     from .analysis.aircraft.flutter import aircraft_flutter
     from .io.hdf5 import read_aircraft_model, read_transfer_matrix
     if args.plot:
-        _check_plot_path(args.plot)
+        _check_plot_path(args.plot, args)
+    if args.file is None and not args.no_propeller:
+        raise InputError("give the transfer-matrix file of the propeller, or --no-propeller for the bare aircraft")
     model = read_aircraft_model(args.model)
     tm = None if args.no_propeller else read_transfer_matrix(args.file)
     if args.speeds is not None:
@@ -291,7 +335,7 @@ def cmd_aircraft(args) -> int:
     if args.plot:
         _save_plot(result.plot(), args.plot)
     if args.json:
-        print(json.dumps(result.to_dict()))
+        _print_json(result.to_dict())
     elif math.isfinite(result.V_F_m_s):
         whirl = ", ".join(f"{hub} {w or 'still'}" for hub, w in zip(model.hub_names, result.critical_whirl))
         _err(f"{model.name} with {result.propeller or 'no propellers'}: V_F = {result.V_F_m_s:.2f} m/s, "
@@ -337,7 +381,7 @@ def cmd_sensitivity(args) -> int:
              f"({100 * r.d_omega_stab:+7.3f} %)   {flutter}")
     _err(f"wrote {', '.join(str(p) for p in paths)}")
     if args.json:
-        print(json.dumps(table.to_dict()))
+        _print_json(table.to_dict())
     status = 0
     bad = [r.configuration.name for r in table.rows if r.result.linearity_error > LINEARITY_LIMIT]
     if bad:
@@ -368,7 +412,7 @@ def cmd_timedomain(args) -> int:
         if not (0.0 < f_min < f_max <= 1000.0 and 2 <= n <= 200 and n == int(n)):
             raise InputError("--sweep needs 0 < F_MIN < F_MAX ≤ 1000 Hz and an integer 2 ≤ N ≤ 200 points")
     if args.plot:
-        _check_plot_path(args.plot)
+        _check_plot_path(args.plot, args)
     if args.airspeed and len(args.airspeed) > 1:
         raise InputError("timedomain runs one operating point: give one --airspeed")
     case = _load_cases(args)[0]
@@ -402,7 +446,7 @@ def cmd_timedomain(args) -> int:
         if args.plot:
             _save_plot(sweep.plot(), args.plot)
         if args.json:
-            print(json.dumps(out))
+            _print_json(out)
         else:
             _err(f"{sweep.label}: least damping ratio on the diagonal")
             _err(f"{'f [Hz]':>8s} {'time domain':>12s} {'TM':>10s}")
@@ -418,7 +462,7 @@ def cmd_timedomain(args) -> int:
     if args.plot:
         _save_plot(modes.plot(), args.plot)
     if args.json:
-        print(json.dumps(out))
+        _print_json(out)
     else:
         _err(f"{modes.transient.label} on the pylon at f_pitch = {args.f_pitch:g} Hz, f_yaw = {args.f_yaw:g} Hz "
              f"(fit residual {modes.fit.residual:.1e})")
@@ -440,9 +484,9 @@ def _save_plot(axes, path: str) -> None:
     _err(f"wrote {path}")
 
 
-def _check_plot_path(path: str) -> None:
+def _check_plot_path(path: str, args) -> None:
     from .io.files import check_writable
-    check_writable(path)
+    check_writable(path, _inputs(args))
     if Path(path).suffix.lower() not in (".png", ".pdf", ".svg") or str(path).endswith(("/", "\\")):
         raise InputError(f"plot file {path} must end in .png, .pdf or .svg")
 
@@ -450,7 +494,7 @@ def _check_plot_path(path: str) -> None:
 def _support_frequency(text: str) -> float:
     value = _positive_float(text)
     if value > 1000.0:
-        raise argparse.ArgumentTypeError(f"{text!r} Hz is not a nacelle support frequency (at most 1000 Hz)")
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} Hz is not a nacelle support frequency (at most 1000 Hz)")
     return value
 
 
@@ -458,30 +502,58 @@ def _number(text: str) -> float:
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} is not a number") from None
 
 
 def _collective_deg(text: str) -> float:
     value = _number(text)
     if not -90.0 <= value <= 90.0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an angle between -90 and 90 degrees")
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} must be an angle between -90 and 90 degrees")
     return value
 
 
 def _positive_float(text: str) -> float:
     value = _number(text)
     if not (value > 0.0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r} must be positive and finite")
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} must be positive and finite")
     return value
+
+
+def _quoted(text: str) -> str:
+    """An argument for an error line, cut to 40 characters."""
+    return repr(text) if len(text) <= 40 else repr(text[:37] + "...")
 
 
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    except ValueError:  # not an integer, or more digits than Python converts
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} is not an integer") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} must be at least 1")
+    return value
+
+
+def _cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _jobs(text: str) -> int:
+    """Worker processes: at least 1, at most one per CPU of this machine (more only share the
+    cores and multiply the memory)."""
+    value = _positive_int(text)
+    if value > _cpu_count():
+        raise argparse.ArgumentTypeError(f"{value} worker processes exceed the {_cpu_count()} CPUs of this machine")
+    return value
+
+
+def _mode_count(text: str) -> int:
+    value = _positive_int(text)
+    if value > 100:
+        raise argparse.ArgumentTypeError(f"{value} modes: at most 100 (the blade's hinge chain has fewer)")
     return value
 
 
@@ -516,7 +588,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--aero", choices=("quasi-steady", "unsteady"), default="unsteady",
                    help="blade aerodynamics (default: unsteady)")
     p.add_argument("--timestep", type=_positive_float, help="simulation time step [s] (default: from the file)")
-    p.add_argument("--jobs", type=_positive_int, default=1, help="worker processes for the pulse runs")
+    p.add_argument("--jobs", type=_jobs, default=1, help="worker processes for the pulse runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("-o", "--output", required=True, help="output HDF5 file")
     p.set_defaults(func=cmd_identify)
@@ -567,7 +639,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="blade aerodynamics (default: unsteady)")
     p.add_argument("--pylon-model", help="pylon TOML file or shipped name (default: pylon)")
     p.add_argument("--aircraft-model", help="aircraft model file or shipped name (default: generic_turboprop)")
-    p.add_argument("--jobs", type=_positive_int, default=1, help="worker processes on this machine")
+    p.add_argument("--jobs", type=_jobs, default=1, help="worker processes on this machine")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the tasks on a Dask distributed cluster "
                    "(e.g. tcp://host:8786) instead of local processes")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
@@ -588,7 +660,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--transfer-matrix", metavar="H.h5", help="identified H of the same configuration for the TM "
                    "prediction (default: identify it now)")
     p.add_argument("--duration", type=_positive_float, default=4.0, help="simulated time [s] (default 4)")
-    p.add_argument("--jobs", type=_positive_int, default=1, help="worker processes for the identification")
+    p.add_argument("--jobs", type=_jobs, default=1, help="worker processes for the identification")
     p.add_argument("--plot", help="transient with the fitted modes, or the sweep's damping plot (PNG/PDF/SVG)")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -597,7 +669,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("modes", help="natural frequencies of the elastic blade, non-rotating and rotating")
     _add_configuration(p, speeds=False, blades=False)
     p.add_argument("--collective-deg", type=_collective_deg, help="collective pitch [deg] (default: windmilling trim)")
-    p.add_argument("--n-modes", type=_positive_int, default=6, help="number of modes (default 6)")
+    p.add_argument("--n-modes", type=_mode_count, default=6, help="number of modes (default 6)")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
     p.add_argument("--plot", help="Campbell diagram of blade frequencies against rpm (PNG/PDF/SVG)")
     p.add_argument("--max-rpm", type=_positive_float, help="upper end of the Campbell diagram [rpm]")

@@ -7,11 +7,17 @@ A rotor turning clockwise seen from the front has the spin vector −Ω e_x.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 DOF_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 LOAD_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 ROTATIONS = ("clockwise", "counterclockwise")
+BLADE_MODELS = ("rigid", "elastic")
+AERO_MODELS = ("quasi-steady", "unsteady")
+# Names of propellers, variants and studies: they become file names and MJCF attributes.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 
 def spin_sign(rotation: str) -> float:

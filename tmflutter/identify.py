@@ -40,6 +40,9 @@ ROTATIONAL_DOFS = (3, 4, 5)
 # Largest rotor rotation per time step [rad]: beyond it the blade-frame sampling of the unsteady
 # aerodynamics (and of the pulse response) degrades (4 % in H at 0.17 rad).
 MAX_SPIN_PER_STEP_RAD = 0.06
+# The carrier armature prescribes the hub motion against the rotor's inertia: the motion yields by
+# ~mass/armature, so the rotor may weigh at most this share of the armature (1e-5 error in H).
+ARMATURE_SHARE = 1e-5
 
 
 def _frequency_kernel(time_s: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -266,6 +269,16 @@ def check_operating_points(cases: Case | Sequence[Case]) -> list[str]:
     warnings = []
     for case in ([cases] if isinstance(cases, Case) else cases):
         op, prop = case.operating_point, case.propeller
+        turns = op.rotor_speed_rad_s * case.settings.record_s / (2.0 * math.pi)
+        if turns < 1.0:
+            raise InputError(f"the rotor turns {turns:.3g} times during the {case.settings.record_s:g} s record at "
+                             f"{rad_s_to_rpm(op.rotor_speed_rad_s):.5g} rpm: the identification needs at least one "
+                             "revolution (raise the rotor speed or [identification] record_s)")
+        mass = prop.hub.mass_kg + prop.n_blades * _blade_mass(prop)
+        if mass > ARMATURE_SHARE * case.settings.carrier_armature:
+            raise InputError(f"the rotor's mass ({mass:.4g} kg) exceeds {ARMATURE_SHARE:g} of the carrier armature "
+                             f"({case.settings.carrier_armature:g}): the prescribed hub motion would yield to it "
+                             "(raise [identification] carrier_armature)")
         spin = op.rotor_speed_rad_s * case.timestep_s
         if spin > MAX_SPIN_PER_STEP_RAD:
             raise InputError(f"the rotor turns {spin:.3g} rad per time step at {rad_s_to_rpm(op.rotor_speed_rad_s):.5g} "
@@ -277,6 +290,13 @@ def check_operating_points(cases: Case | Sequence[Case]) -> list[str]:
                             f"{rad_s_to_rpm(op.rotor_speed_rad_s):.5g} rpm: incompressible strip theory is far "
                             "outside its validity")
     return warnings
+
+
+def _blade_mass(prop: Propeller) -> float:
+    """Mass of one blade [kg] (midpoint rule on its strips)."""
+    edges = np.linspace(prop.blade.root_radius_m, prop.radius_m, prop.blade.n_sections + 1)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    return float(np.sum(prop.blade.mass_per_length_kg_m(mid) * np.diff(edges)))
 
 
 def _settings_dict(settings: IdentificationSettings) -> dict:

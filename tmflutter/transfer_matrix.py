@@ -5,19 +5,25 @@ hand each other (numpy only)."""
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import __version__
-from .conventions import DOF_NAMES, LOAD_NAMES, configuration_label
+from .conventions import AERO_MODELS, BLADE_MODELS, DOF_NAMES, LOAD_NAMES, NAME_PATTERN, ROTATIONS, configuration_label
 from .derivatives import Derivatives, fit_derivatives
 from .errors import InputError
+from .limits import (AIRSPEED_M_S, COLLECTIVE_RAD, DENSITY_KG_M3, RADIUS_M, ROTOR_SPEED_RAD_S, TRANSFER_MATRIX_ENTRY,
+                     check_range, is_number)
 
 # Self-check limits (issue 2): relative change of H with the second pulse amplitude, and the
 # disagreement of the rotor symmetry pairs of the derivatives.
 LINEARITY_LIMIT = 0.01
 ISOTROPY_LIMIT = 0.02
+# The aerodynamic response must stand above the inertial one that the no-air runs subtract by more
+# than the subtraction's rounding: G5's is 2e-2 of it (rigid, 142 m/s); an H that is zero fails.
+RESOLUTION_LIMIT = 1e-6
 LOAD_AXES = ("nacelle: loads in the axes of the moving nacelle (they turn with the hub rotation), "
              "so a steady thrust does not appear as a lateral load when the hub tilts")
 
@@ -84,6 +90,57 @@ class TransferMatrix:
     load_names = LOAD_NAMES
     dof_names = DOF_NAMES
 
+    def __post_init__(self):
+        """Every field against the rules the identification writes it by (the same whether the
+        object comes from ``identify`` or from a file): names, enumerations, physical ranges,
+        shapes, finiteness, a complex H on increasing base frequencies from 0."""
+        for name in ("propeller", "variant"):
+            value = getattr(self, name)
+            if not (isinstance(value, str) and NAME_PATTERN.fullmatch(value)):
+                raise InputError(f"{name} must be a name of letters, digits, '_', '-' or '.', got {value!r}")
+        for name, allowed in (("blades", BLADE_MODELS), ("aero_model", AERO_MODELS), ("rotation", ROTATIONS)):
+            if getattr(self, name) not in allowed:
+                raise InputError(f"{name} must be one of {', '.join(allowed)} (exactly), got {getattr(self, name)!r}")
+        check_range(self.radius_m, "radius_m", RADIUS_M, "m")
+        if not (isinstance(self.n_blades, numbers.Integral) and not isinstance(self.n_blades, (bool, np.bool_))
+                and 2 <= self.n_blades <= 12):
+            raise InputError(f"n_blades must be an integer from 2 to 12, got {self.n_blades!r}")
+        for name in ("polar_inertia_kg_m2", "rotor_mass_kg", "diametral_inertia_kg_m2"):
+            check_range(getattr(self, name), name, (0.0, 1e6), low_open=True)
+        n_op = len(_per_operating_point(self.airspeed_m_s, "airspeed_m_s", None))
+        for name, limits in (("airspeed_m_s", AIRSPEED_M_S), ("rotor_speed_rad_s", ROTOR_SPEED_RAD_S),
+                             ("density_kg_m3", DENSITY_KG_M3), ("collective_rad", COLLECTIVE_RAD),
+                             ("thrust_N", (-1e9, 1e9)), ("torque_Nm", (-1e9, 1e9)),
+                             ("linearity_error", (0.0, 1e300)), ("isotropy_error", (0.0, 1e300))):
+            values = _per_operating_point(getattr(self, name), name, n_op)
+            for k, v in enumerate(values):
+                check_range(v, f"{name}[{k}]", limits)
+        points = set(zip(np.asarray(self.airspeed_m_s).tolist(), np.asarray(self.rotor_speed_rad_s).tolist(),
+                         np.asarray(self.density_kg_m3).tolist()))
+        if len(points) != n_op:
+            raise InputError("the operating points must differ from each other (one airspeed is there twice)")
+        w = np.asarray(self.omega_rad_s)
+        if w.ndim != 1 or len(w) < 3 or w.dtype.kind not in "fi" or not np.all(np.isfinite(w)):
+            raise InputError("omega_rad_s must be a list of at least three finite base frequencies")
+        if w[0] != 0.0 or np.any(np.diff(w) <= 0.0):
+            raise InputError("omega_rad_s must start at 0 and increase")
+        for name in ("H", "H_inertial"):
+            H = getattr(self, name)
+            if not isinstance(H, np.ndarray) or H.dtype.kind != "c":
+                raise InputError(f"{name} must be a complex array (a real one has lost the damping terms)")
+            if H.shape != (n_op, len(w), 6, 6):
+                raise InputError(f"{name} has shape {H.shape}, expected {(n_op, len(w), 6, 6)}")
+            if not np.all(np.isfinite(H)) or np.max(np.abs(H), initial=0.0) > TRANSFER_MATRIX_ENTRY:
+                raise InputError(f"{name} holds non-finite values or entries beyond {TRANSFER_MATRIX_ENTRY:g}")
+        if not isinstance(self.settings, dict):
+            raise InputError(f"settings must be a table (a JSON object), got {type(self.settings).__name__}")
+        band = self.settings.get("fit_band_hz", 20.0)
+        if not (is_number(band) and 0.0 < band <= w[-1] / (2 * math.pi) + 1e-9):
+            raise InputError(f"settings fit_band_hz must be a number in (0, {w[-1] / (2 * math.pi):g}] Hz, got {band!r}")
+        for name in ("software_version", "created_utc", "inputs_sha256"):
+            if not isinstance(getattr(self, name), str):
+                raise InputError(f"{name} must be text, got {getattr(self, name)!r}")
+
     @property
     def n_operating_points(self) -> int:
         return len(self.airspeed_m_s)
@@ -114,6 +171,28 @@ class TransferMatrix:
         """Bode plot of the main entries of H; see ``plots.plot_transfer_matrix``."""
         from .present.plots import plot_transfer_matrix
         return plot_transfer_matrix(self, op=op, entries=entries, axes=ax)
+
+
+def response_resolution(tm: TransferMatrix) -> np.ndarray:
+    """Per operating point, the aerodynamic response against the inertial one the identification
+    removed: max |H| / max |H_inertial| over all frequencies and entries, forces and moments, hub
+    translations and rotations scaled to comparable units (by the diameter and the radius).  0 for
+    an H that is zero (a pulse below the rounding of the loads, or no air), (n_op,) float."""
+    rows = np.array([1.0] * 3 + [1.0 / (2.0 * tm.radius_m)] * 3)
+    cols = np.array([tm.radius_m] * 3 + [1.0] * 3)
+    scale = rows[:, None] * cols[None, :]
+    aero = np.max(np.abs(tm.H * scale), axis=(1, 2, 3))
+    inertial = np.max(np.abs(tm.H_inertial * scale), axis=(1, 2, 3))
+    return np.where(inertial > 0.0, aero / np.where(inertial > 0.0, inertial, 1.0), 0.0)
+
+
+def _per_operating_point(values, name: str, n_op: int | None) -> np.ndarray:
+    """A 1-D array of real numbers, one per operating point (``n_op``; None: at least one)."""
+    a = np.asarray(values)
+    if a.ndim != 1 or a.dtype.kind not in "fi" or len(a) < 1 or (n_op is not None and len(a) != n_op):
+        expected = f"{n_op} numbers" if n_op is not None else "one or more numbers"
+        raise InputError(f"{name} must hold {expected}, one per operating point, got {a.shape} of {a.dtype}")
+    return a
 
 
 _PER_OPERATING_POINT = ("airspeed_m_s", "rotor_speed_rad_s", "density_kg_m3", "collective_rad", "thrust_N",

@@ -98,7 +98,8 @@ def test_generalized_aerodynamics_match_the_pivot_formulas(g5_unsteady):
         H[0, :, i, 5] = norm * (C[f"C{r}_psi"] + 1j * w * C[f"C{r}_r"] * R / V)
         H[0, :, i, 2] = norm * 1j * w * C[f"C{r}_theta"] / V
         H[0, :, i, 1] = -norm * 1j * w * C[f"C{r}_psi"] / V
-    tm = replace(g5_unsteady, H=H, omega_rad_s=w, airspeed_m_s=np.array([V]), density_kg_m3=np.array([rho]))
+    tm = replace(g5_unsteady, H=H, H_inertial=np.zeros_like(H), omega_rad_s=w, airspeed_m_s=np.array([V]),
+                 density_kg_m3=np.array([rho]))
     Q = generalized_aero(tm, a).values  # (n_freq, 2, 2)
 
     def pivot(moment, force, sign):
@@ -137,7 +138,8 @@ def test_f_stab_is_grid_independent(g5, g5_unsteady):
     for n in (100, 400):
         other = find_f_stab(g5_unsteady, replace(model, grid=replace(model.grid, n_points=n)))
         assert abs(other.f_stab_hz / base.f_stab_hz - 1) < 1e-3
-    coarse_table = replace(g5_unsteady, omega_rad_s=g5_unsteady.omega_rad_s[::2], H=g5_unsteady.H[:, ::2])
+    coarse_table = replace(g5_unsteady, omega_rad_s=g5_unsteady.omega_rad_s[::2], H=g5_unsteady.H[:, ::2],
+                           H_inertial=g5_unsteady.H_inertial[:, ::2])
     assert abs(find_f_stab(coarse_table, model).f_stab_hz / base.f_stab_hz - 1) < 1e-3
     finer = identify(cases(prop, replace(settings, df_hz=0.125), "rigid", "unsteady"))
     assert abs(find_f_stab(finer, model).f_stab_hz / base.f_stab_hz - 1) < 1e-3

@@ -87,7 +87,7 @@ BAD_FIELDS = [
     (("airfoil", "CLa_per_rad"), -1.0, "lift slope CLa must be positive"),
     (("airfoil", "CD0"), -0.1, "CD0 must stay within"),
     (("hub", "mass_kg"), "heavy", "must be a number"),
-    (("operating_point", "airspeed_m_s"), 0.0, "airspeed_m_s must be positive"),
+    (("operating_point", "airspeed_m_s"), 0.0, "airspeed_m_s must lie in \\[1, 400\\] m/s, got 0"),
     (("blade", "mass_per_length_kg_m"), [1, 2], "must be a table"),
     (("blade", "n_sections"), 2, "n_sections must be an integer between 4 and 400"),
 ]

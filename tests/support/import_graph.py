@@ -10,7 +10,7 @@ PACKAGE = "tmflutter"
 # Bottom first; a module belongs to the layer of its longest matching name.  An import may point to
 # the same layer (then the graph must stay acyclic) or below, never above.
 LAYERS = (
-    ("tmflutter", "tmflutter.errors", "tmflutter.units"),
+    ("tmflutter", "tmflutter.errors", "tmflutter.units", "tmflutter.limits"),
     ("tmflutter.present",),  # drawing and progress bars: nothing of the science, so a result's .plot() imports it
     ("tmflutter.conventions",),
     ("tmflutter.derivatives",),

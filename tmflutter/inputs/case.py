@@ -8,7 +8,8 @@ from dataclasses import dataclass, field, replace
 from ..conventions import configuration_label
 from ..errors import InputError
 from .propeller import OperatingPoint, Propeller
-from .settings import AERO_MODELS, BLADE_MODELS, IdentificationSettings
+from ..conventions import AERO_MODELS, BLADE_MODELS
+from .settings import IdentificationSettings
 
 
 def check_blade_model(prop: Propeller, blades: str) -> None:

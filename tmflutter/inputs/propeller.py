@@ -14,13 +14,23 @@ from pathlib import Path
 
 import numpy as np
 
-from ..conventions import ROTATIONS, spin_sign
+from ..conventions import NAME_PATTERN, ROTATIONS, spin_sign
 from ..errors import InputError
 from ..io.files import read_toml
+from ..limits import (AIRSPEED_M_S, DENSITY_KG_M3, HUB_INERTIA_KG_M2, HUB_MASS_KG, MASS_PER_LENGTH_KG_M, RADIUS_M,
+                      ROTOR_SPEED_RAD_S, SPEED_OF_SOUND_M_S, STIFFNESS_N_M2, check_range, is_number)
 from ..io.shipped import locate
 from ..units import DEG_TO_RAD, rad_s_to_rpm, rpm_to_rad_s
 from .settings import IdentificationSettings, TrimSettings
-from .toml import NAME_PATTERN, TomlTable, check_finite, check_positive, name_errors_by_file
+from .toml import TomlTable, check_finite, check_positive, name_errors_by_file
+
+
+def _check_rpm(rotor_speed_rad_s: float, name: str) -> None:
+    """A rotor speed [rad/s] within ``ROTOR_SPEED_RAD_S``, reported in rpm (its unit in the files)."""
+    lo, hi = ROTOR_SPEED_RAD_S
+    if not (is_number(rotor_speed_rad_s) and math.isfinite(rotor_speed_rad_s) and lo <= rotor_speed_rad_s <= hi):
+        shown = f"{rad_s_to_rpm(rotor_speed_rad_s):.6g}" if is_number(rotor_speed_rad_s) else repr(rotor_speed_rad_s)
+        raise InputError(f"{name} must lie in [{rad_s_to_rpm(lo):g}, {rad_s_to_rpm(hi):g}] rpm, got {shown}")
 
 
 @dataclass(frozen=True)
@@ -41,10 +51,12 @@ class Distribution:
     def __post_init__(self):
         if len(self.r_m) < 2 or len(self.r_m) != len(self.values):
             raise InputError("a radial distribution needs at least two stations and one value per station")
-        if not all(math.isfinite(v) for v in self.r_m + self.values):
+        if not all(is_number(v) and math.isfinite(v) for v in self.r_m + self.values):
             raise InputError("a radial distribution must hold finite numbers")
         if any(b <= a for a, b in zip(self.r_m, self.r_m[1:])):
             raise InputError("radial stations must be strictly increasing")
+        if self.r_m[0] < 0.0 or self.r_m[-1] > RADIUS_M[1]:
+            raise InputError(f"radial stations must lie in [0, {RADIUS_M[1]:g}] m")
 
     def __call__(self, r: np.ndarray | float) -> np.ndarray:
         """Value at radius ``r`` [m]; outside the stations the end segments are extended."""
@@ -71,15 +83,13 @@ class Distribution:
                 return cls((r_root, r_tip), (root, tip))
             except InputError as exc:
                 raise InputError(f"{where}: {exc}") from None
-        r = t.raw("r_m")
-        v = t.raw("values")
-        t.finish()
-        if not (isinstance(r, list) and isinstance(v, list)):
+        if "r_m" not in t.data and "values" not in t.data:
+            t.finish()
             raise InputError(f"{where} needs 'root' and 'tip', or lists 'r_m' and 'values'")
+        r, v = t.numbers("r_m"), t.numbers("values")
+        t.finish()
         try:
-            return cls(tuple(float(x) for x in r), tuple(float(x) for x in v))
-        except (TypeError, ValueError):
-            raise InputError(f"{where}: 'r_m' and 'values' must be lists of numbers") from None
+            return cls(r, v)
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
 
@@ -139,11 +149,12 @@ class Twist:
     offset_rad: float
 
     def __post_init__(self):
-        check_positive(self.design_airspeed_m_s, "twist design_airspeed_m_s")
-        if not (math.isfinite(self.design_rotor_speed_rad_s) and self.design_rotor_speed_rad_s > 0.0):
-            raise InputError(f"twist design_rotor_speed_rpm must be positive and finite, got "
-                             f"{rad_s_to_rpm(self.design_rotor_speed_rad_s):.6g}")
+        # a geometric parameter, not a flight condition: towards 0 the blade is untwisted
+        check_range(self.design_airspeed_m_s, "twist design_airspeed_m_s", (0.0, AIRSPEED_M_S[1]), "m/s", low_open=True)
+        _check_rpm(self.design_rotor_speed_rad_s, "twist design_rotor_speed_rpm")
         check_finite(self.offset_rad, "twist offset_deg")
+        if abs(self.offset_rad) > 0.5 * math.pi:
+            raise InputError(f"twist offset_deg must lie in [-90, 90] deg, got {self.offset_rad / DEG_TO_RAD:g}")
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
         return np.arctan(self.design_airspeed_m_s / (self.design_rotor_speed_rad_s * np.asarray(r))) + self.offset_rad
@@ -279,9 +290,9 @@ class Hub:
     diametral_inertia_kg_m2: float
 
     def __post_init__(self):
-        check_positive(self.mass_kg, "hub mass_kg")
-        check_positive(self.polar_inertia_kg_m2, "hub polar_inertia_kg_m2")
-        check_positive(self.diametral_inertia_kg_m2, "hub diametral_inertia_kg_m2")
+        check_range(self.mass_kg, "hub mass_kg", HUB_MASS_KG, "kg")
+        check_range(self.polar_inertia_kg_m2, "hub polar_inertia_kg_m2", HUB_INERTIA_KG_M2, "kg m^2")
+        check_range(self.diametral_inertia_kg_m2, "hub diametral_inertia_kg_m2", HUB_INERTIA_KG_M2, "kg m^2")
         if self.polar_inertia_kg_m2 > 2.0 * self.diametral_inertia_kg_m2:
             raise InputError("hub polar_inertia_kg_m2 must not exceed twice diametral_inertia_kg_m2 "
                              "(triangle inequality of a rigid body)")
@@ -315,12 +326,13 @@ class OperatingPoint:
     speed_of_sound_m_s: float = 340.3
 
     def __post_init__(self):
-        check_positive(self.airspeed_m_s, "operating point airspeed_m_s")
-        if not (math.isfinite(self.rotor_speed_rad_s) and self.rotor_speed_rad_s > 0.0):
-            raise InputError(f"operating point rotor_speed_rpm must be positive and finite, got "
-                             f"{rad_s_to_rpm(self.rotor_speed_rad_s):.6g}")
-        check_positive(self.density_kg_m3, "operating point density_kg_m3")
-        check_positive(self.speed_of_sound_m_s, "operating point speed_of_sound_m_s")
+        check_range(self.airspeed_m_s, "operating point airspeed_m_s", AIRSPEED_M_S, "m/s")
+        _check_rpm(self.rotor_speed_rad_s, "operating point rotor_speed_rpm")
+        check_range(self.density_kg_m3, "operating point density_kg_m3", DENSITY_KG_M3, "kg/m^3")
+        check_range(self.speed_of_sound_m_s, "operating point speed_of_sound_m_s", SPEED_OF_SOUND_M_S, "m/s")
+        if self.airspeed_m_s >= self.speed_of_sound_m_s:
+            raise InputError(f"operating point airspeed_m_s ({self.airspeed_m_s:g} m/s) must stay below the speed of "
+                             f"sound ({self.speed_of_sound_m_s:g} m/s): the strip theory is incompressible")
 
     @classmethod
     def from_dict(cls, t: TomlTable) -> "OperatingPoint":
@@ -375,7 +387,7 @@ class Propeller:
             raise InputError(f"propeller n_blades must be an integer from 2 to 12, got {self.n_blades}")
         if self.rotation not in ROTATIONS:
             raise InputError(f"propeller rotation must be 'clockwise' or 'counterclockwise', got {self.rotation!r}")
-        check_positive(self.radius_m, "propeller radius_m")
+        check_range(self.radius_m, "propeller radius_m", RADIUS_M, "m")
         if self.radius_m <= self.blade.root_radius_m:
             raise InputError(f"propeller radius_m ({self.radius_m}) must exceed the blade root_radius_m "
                              f"({self.blade.root_radius_m})")
@@ -384,8 +396,10 @@ class Propeller:
             raise InputError("blade chord_m must be positive from the root to the tip")
         if np.any(self.blade.chord_m(r) > 0.5 * self.radius_m):
             raise InputError("blade chord_m exceeds half the radius: not a propeller blade")
-        if np.any(self.blade.mass_per_length_kg_m(r) <= 0.0):
-            raise InputError("blade mass_per_length_kg_m must be positive from the root to the tip")
+        mass = self.blade.mass_per_length_kg_m(r)
+        if np.any(mass < MASS_PER_LENGTH_KG_M[0]) or np.any(mass > MASS_PER_LENGTH_KG_M[1]):
+            raise InputError(f"blade mass_per_length_kg_m must lie in [{MASS_PER_LENGTH_KG_M[0]:g}, "
+                             f"{MASS_PER_LENGTH_KG_M[1]:g}] kg/m from the root to the tip")
         coeff = self.airfoil.coefficients(r, self.radius_m)
         if np.any(coeff["CLa"] <= 0.0):
             raise InputError("airfoil lift slope CLa must be positive along the whole blade")
@@ -402,8 +416,10 @@ class Propeller:
         el = self.blade.elastic
         if el is not None:
             for name in ("EI_oop_N_m2", "EI_ip_N_m2", "GJ_N_m2"):
-                if np.any(getattr(el, name)(r) <= 0.0):
-                    raise InputError(f"blade.elastic {name} must be positive from the root to the tip")
+                values = getattr(el, name)(r)
+                if np.any(values < STIFFNESS_N_M2[0]) or np.any(values > STIFFNESS_N_M2[1]):
+                    raise InputError(f"blade.elastic {name} must lie in [{STIFFNESS_N_M2[0]:g}, {STIFFNESS_N_M2[1]:g}] "
+                                     "N m^2 from the root to the tip")
             if el.n_segments > self.blade.n_sections or self.blade.n_sections % el.n_segments:
                 raise InputError(f"blade n_sections ({self.blade.n_sections}) must be a multiple of "
                                  f"blade.elastic n_segments ({el.n_segments})")

@@ -3,7 +3,6 @@ pitch and yaw springs about a pivot, and the grid of its stability map."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..io.files import read_toml
 from ..io.shipped import locate
+from ..limits import PIVOT_DISTANCE_M, PYLON_INERTIA_KG_M2, SUPPORT_FREQUENCY_HZ, check_range
 from ..units import HZ_TO_RAD_S
 from .toml import TomlTable, name_errors_by_file
 
@@ -25,9 +25,11 @@ class MapSettings:
     n_points: int = 200
 
     def __post_init__(self):
-        if not (0.0 < self.f_min_hz < self.f_max_hz and math.isfinite(self.f_max_hz)):
+        check_range(self.f_min_hz, "map f_min_hz", SUPPORT_FREQUENCY_HZ, "Hz")
+        check_range(self.f_max_hz, "map f_max_hz", SUPPORT_FREQUENCY_HZ, "Hz")
+        if not self.f_min_hz < self.f_max_hz:
             raise InputError("map f_min_hz and f_max_hz must satisfy 0 < f_min_hz < f_max_hz")
-        if not (isinstance(self.n_points, int) and 10 <= self.n_points <= 2000):
+        if not (isinstance(self.n_points, int) and not isinstance(self.n_points, bool) and 10 <= self.n_points <= 2000):
             raise InputError("map n_points must be an integer from 10 to 2000")
 
     @property
@@ -57,13 +59,11 @@ class PylonModel:
     grid: MapSettings = field(default_factory=MapSettings)
 
     def __post_init__(self):
-        if not (math.isfinite(self.pivot_distance_m) and 0.0 <= self.pivot_distance_m <= 20.0):
-            raise InputError(f"pylon pivot_distance_m must lie in [0, 20] m, got {self.pivot_distance_m}")
+        check_range(self.pivot_distance_m, "pylon pivot_distance_m", PIVOT_DISTANCE_M, "m")
         for name in ("pitch_inertia_kg_m2", "yaw_inertia_kg_m2"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise InputError(f"pylon {name} must be positive and finite, got {value}")
-        if not (math.isfinite(self.damping_ratio) and 0.0 <= self.damping_ratio < 1.0):
+            check_range(getattr(self, name), f"pylon {name}", PYLON_INERTIA_KG_M2, "kg m^2")
+        check_range(self.damping_ratio, "pylon damping_ratio", (0.0, 1.0))
+        if self.damping_ratio >= 1.0:
             raise InputError(f"pylon damping_ratio must lie in [0, 1), got {self.damping_ratio}")
 
     @property

@@ -7,12 +7,12 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from ..conventions import AERO_MODELS, BLADE_MODELS  # noqa: F401  (the settings' model choices)
 from ..errors import InputError
+from ..limits import COLLECTIVE_RAD, DURATION_S, LINEARITY_FACTOR, PULSE_AMPLITUDE, TIMESTEP_S, check_range
 from ..units import DEG_TO_RAD
 from .toml import TomlTable, check_finite, check_positive
 
-BLADE_MODELS = ("rigid", "elastic")
-AERO_MODELS = ("quasi-steady", "unsteady")
 
 
 @dataclass(frozen=True)
@@ -26,13 +26,17 @@ class TrimSettings:
     max_iterations: int = 30
 
     def __post_init__(self):
-        check_finite(self.collective_min_rad, "trim collective_min_deg")
-        check_finite(self.collective_max_rad, "trim collective_max_deg")
+        for name in ("collective_min_rad", "collective_max_rad"):
+            value = getattr(self, name)
+            check_finite(value, f"trim {name[:-4]}_deg")
+            if not COLLECTIVE_RAD[0] <= value <= COLLECTIVE_RAD[1]:
+                raise InputError(f"trim {name[:-4]}_deg must lie in [-90, 90] deg, got {value / DEG_TO_RAD:g}")
         if self.collective_max_rad <= self.collective_min_rad:
             raise InputError("trim collective_max_deg must exceed collective_min_deg")
-        check_positive(self.tolerance, "trim tolerance")
-        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
-            raise InputError("trim max_iterations must be a positive integer")
+        check_range(self.tolerance, "trim tolerance", (0.0, 0.1), low_open=True)
+        if not (isinstance(self.max_iterations, int) and not isinstance(self.max_iterations, bool)
+                and 1 <= self.max_iterations <= 1000):
+            raise InputError(f"trim max_iterations must be an integer from 1 to 1000, got {self.max_iterations!r}")
 
     @classmethod
     def from_dict(cls, t: TomlTable | None) -> "TrimSettings":
@@ -95,6 +99,13 @@ class IdentificationSettings:
         for f in fields(self):
             if f.name != "trim":
                 check_positive(getattr(self, f.name), f"identification {f.name}")
+        for name in ("timestep_s", "elastic_timestep_s"):
+            check_range(getattr(self, name), f"identification {name}", TIMESTEP_S, "s")
+        for name in ("lead_s", "pulse_width_s", "record_s"):
+            check_range(getattr(self, name), f"identification {name}", DURATION_S, "s")
+        check_range(self.rotation_amplitude_rad, "identification rotation_amplitude_rad", PULSE_AMPLITUDE, "rad")
+        check_range(self.translation_amplitude_m, "identification translation_amplitude_m", PULSE_AMPLITUDE, "m")
+        check_range(self.linearity_factor, "identification linearity_factor", LINEARITY_FACTOR, low_open=True)
         coarse = max(self.timestep_s, self.elastic_timestep_s)
         if self.pulse_width_s < 10 * coarse:
             raise InputError("identification pulse_width_s must span at least 10 time steps")
@@ -104,6 +115,8 @@ class IdentificationSettings:
             raise InputError("identification df_hz must be at most 0.5 Hz")
         if self.fit_band_hz > self.f_max_hz:
             raise InputError("identification fit_band_hz must not exceed f_max_hz")
+        if self.fit_band_hz < 2.0 * self.df_hz:
+            raise InputError("identification fit_band_hz must hold at least three base frequencies (2 df_hz)")
         if self.rotation_amplitude_rad * self.linearity_factor > 0.05:
             raise InputError("identification rotation_amplitude_rad times linearity_factor must stay below 0.05 rad "
                              "(small perturbation)")

@@ -5,14 +5,10 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
 from contextlib import contextmanager
 from typing import Any
 
 from ..errors import InputError
-
-# Names of propellers, variants and studies: they become file names and MJCF attributes.
-NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 MISSING = object()
 
@@ -46,22 +42,45 @@ class TomlTable:
     def number(self, key: str, default: Any = MISSING) -> float:
         value = self._raw(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f"field '{key}' in {self.where} must be a number, got {value!r}")
-        value = float(value)
+            raise InputError(f"field '{key}' in {self.where} must be a number, got {_short(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond any float
+            value = math.inf
         if not math.isfinite(value):
-            raise InputError(f"field '{key}' in {self.where} must be finite, got {value}")
+            raise InputError(f"field '{key}' in {self.where} must be finite, got {_short(value)}")
         return value
+
+    def numbers(self, key: str, default: Any = MISSING) -> tuple[float, ...]:
+        """A list of finite numbers (no bools, strings or nested lists)."""
+        value = self._raw(key, default)
+        if not isinstance(value, list):
+            raise InputError(f"field '{key}' in {self.where} must be a list of numbers, got {_short(value)}")
+        out = []
+        for x in value:
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise InputError(f"field '{key}' in {self.where} must be a list of numbers, got an element {_short(x)}")
+            try:
+                x = float(x)
+            except OverflowError:
+                x = math.inf
+            if not math.isfinite(x):
+                raise InputError(f"field '{key}' in {self.where} must hold finite numbers, got {x}")
+            out.append(x)
+        return tuple(out)
 
     def integer(self, key: str, default: Any = MISSING) -> int:
         value = self._raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f"field '{key}' in {self.where} must be an integer, got {value!r}")
+            raise InputError(f"field '{key}' in {self.where} must be an integer, got {_short(value)}")
+        if abs(value) > 10**9:
+            raise InputError(f"field '{key}' in {self.where} is out of range: {_short(value)}")
         return value
 
     def string(self, key: str, default: Any = MISSING) -> str:
         value = self._raw(key, default)
         if not isinstance(value, str):
-            raise InputError(f"field '{key}' in {self.where} must be a string, got {value!r}")
+            raise InputError(f"field '{key}' in {self.where} must be a string, got {_short(value)}")
         return value
 
     def table(self, key: str) -> "TomlTable":
@@ -82,6 +101,16 @@ class TomlTable:
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise InputError(f"unknown field '{key}' in {self.where}{hint}")
 
+
+
+def _short(value: Any) -> str:
+    """A value for an error line: its repr, cut to 60 characters (a 5000-digit number, a long
+    nested list)."""
+    try:
+        text = repr(value)
+    except ValueError:  # an integer too long to print
+        text = f"an integer of more than {4300} digits"
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def check_positive(value: float, name: str) -> None:

@@ -10,8 +10,8 @@ from ..errors import InputError
 from ..io.files import read_toml
 from ..io.shipped import locate
 from .propeller import Propeller
-from .settings import BLADE_MODELS
-from .toml import NAME_PATTERN, TomlTable, check_finite, name_errors_by_file
+from ..conventions import BLADE_MODELS, NAME_PATTERN
+from .toml import TomlTable, check_finite, name_errors_by_file
 
 VARIANT_PARAMETERS = ("none", "CLa", "CL0", "CMa", "CD0", "sweep", "EI_oop", "EI_ip", "GJ")
 VARIANT_KINDS = ("none", "constant", "gradient", "sweep", "scale")

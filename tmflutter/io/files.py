@@ -18,10 +18,11 @@ from ..errors import InputError
 
 
 @contextmanager
-def atomic_path(path: str | Path):
-    """Yield a temporary path next to ``path``; on success rename it to ``path``, else remove it."""
+def atomic_path(path: str | Path, inputs=()):
+    """Yield a temporary path next to ``path``; on success rename it to ``path``, else remove it
+    (``check_writable`` first)."""
     path = Path(path)
-    check_writable(path)
+    check_writable(path, inputs)
     folder = path.parent if str(path.parent) else Path(".")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
@@ -45,12 +46,29 @@ def atomic_path(path: str | Path):
         raise
 
 
-def check_writable(path: str | Path) -> None:
-    """Refuse, before any work, an output path that cannot be written."""
+# The temporary name of an atomic write adds a dot, a dot and ".part" and eight random characters.
+MAX_NAME_BYTES = 255 - 16
+
+
+def check_writable(path: str | Path, inputs=()) -> None:
+    """Refuse, before any work, an output path that cannot or must not be written: no file name, a
+    missing or read-only directory, a name too long for the file system, an existing path that is
+    not a regular file (a directory, FIFO, device or socket — writing would replace it) or is a
+    symbolic link, and any of the command's ``inputs``."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    if not str(path) or not path.name or path.is_dir():
+    if not str(path) or not path.name or path.name in (".", ".."):
         raise InputError(f"cannot write {str(path)!r}: not a file name")
+    if len(os.fsencode(path.name)) > MAX_NAME_BYTES:
+        raise InputError(f"cannot write {path.name[:40]}…: the file name is longer than {MAX_NAME_BYTES} bytes")
+    if path.is_symlink():
+        raise InputError(f"will not write {path}: it is a symbolic link (give the path of a regular file or a new one)")
+    if path.exists() and not path.is_file():
+        kind = "a directory" if path.is_dir() else "not a regular file (a FIFO, device or socket)"
+        raise InputError(f"will not write {path}: it is {kind}")
+    for given in inputs:
+        if given is not None and path.exists() and Path(given).exists() and os.path.samefile(path, given):
+            raise InputError(f"will not write {path}: it is an input of this command")
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: directory {folder} does not exist")
     if not os.access(folder, os.W_OK):
@@ -105,6 +123,14 @@ def read_toml(path: str | Path) -> dict:
         raise InputError(f"{path} is not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise InputError(f"{path} is not a text file") from None
+    except RecursionError:
+        raise InputError(f"{path} nests its arrays or tables too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        reason = "it holds an integer of more than 4300 digits" if "digits" in str(exc) else \
+            " ".join(str(exc).split())[:200]
+        raise InputError(f"{path} is not valid TOML: {reason}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
 
 
 def ensure_directory(path: str | Path) -> Path:

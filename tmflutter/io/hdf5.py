@@ -14,7 +14,7 @@ import numpy as np
 
 from ..aircraft_model import AircraftModel
 from ..derivatives import ALL_DERIVATIVES
-from ..errors import FileFormatError
+from ..errors import FileFormatError, InputError
 from ..transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT, LOAD_AXES, TransferMatrix
 from .files import atomic_path
 from .shipped import locate
@@ -65,49 +65,108 @@ def write_transfer_matrix(path: str | Path, tm: TransferMatrix) -> None:
             c.attrs["isotropy_limit"] = ISOTROPY_LIMIT
 
 
+def _text(value):
+    """An HDF5 string attribute as str (h5py gives str or bytes); anything else as it is, for the
+    data type's own check to name."""
+    if isinstance(value, (bytes, np.bytes_)):
+        try:
+            return value.decode()
+        except UnicodeDecodeError:
+            return value
+    return str(value) if isinstance(value, np.str_) else value
+
+
+def _scalar(value):
+    """A scalar HDF5 attribute as a Python value; an array stays an array (and is refused)."""
+    value = _text(value)
+    if isinstance(value, np.ndarray):
+        return value.item() if value.shape == () else value
+    return value.item() if isinstance(value, np.generic) else value
+
+
 def _open(path: str | Path, schema: str, version: int) -> h5py.File:
     path = Path(path)
     if not path.exists():
         raise FileFormatError(f"file not found: {path}")
+    if not path.is_file():
+        raise FileFormatError(f"{path} is not a file")
     try:
         f = h5py.File(path, "r")
-    except OSError:
+    except Exception:  # h5py raises OSError, and others for some damaged files
         raise FileFormatError(f"{path} is not an HDF5 file (or it is corrupt)") from None
-    found = f.attrs.get("schema")
-    if isinstance(found, bytes):
-        found = found.decode()
-    if found != schema:
+    try:
+        found = _scalar(f.attrs.get("schema"))
+        if found != schema:
+            raise FileFormatError(f"{path} is not a {schema} file (schema: {_short(found)})")
+        found_version = _scalar(f.attrs.get("schema_version"))
+        if isinstance(found_version, (bool, np.bool_)) or not isinstance(found_version, (int, np.integer)):
+            raise FileFormatError(f"{path}: schema_version must be one integer, got {_short(found_version)}")
+        if found_version != version:
+            raise FileFormatError(f"{path} has {schema} version {found_version}, this tmflutter reads version {version}")
+    except FileFormatError:
         f.close()
-        raise FileFormatError(f"{path} is not a {schema} file (schema: {found!r})")
-    found_version = f.attrs.get("schema_version")
-    if found_version != version:
+        raise
+    except Exception as exc:
         f.close()
-        raise FileFormatError(f"{path} has {schema} version {found_version}, this tmflutter reads version {version}")
+        raise FileFormatError(f"{path} is damaged: {_one_line(exc)}") from None
     return f
 
 
-def read_transfer_matrix(path: str | Path) -> TransferMatrix:
-    """Read a transfer-matrix file; refuse another schema or version with one clear line."""
-    f = _open(path, TRANSFER_MATRIX_SCHEMA, TRANSFER_MATRIX_VERSION)
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())[:300]
+
+
+def _dataset(f: h5py.File, name: str):
+    """The value of dataset ``name`` (a group or a missing one is an error)."""
+    obj = f.get(name)
+    if not isinstance(obj, h5py.Dataset):
+        raise FileFormatError(f"{name} is {'missing' if obj is None else 'not a dataset'}")
+    return obj[()]
+
+
+def _read_checked(path, reader, what: str):
+    """``reader()`` with every failure — a damaged or incomplete file, a field its data type
+    refuses — as one ``FileFormatError`` line naming the file."""
     try:
+        return reader()
+    except FileFormatError as exc:
+        raise FileFormatError(f"{path} is damaged or incomplete: {exc}") from None
+    except InputError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+    except Exception as exc:
+        raise FileFormatError(f"{path} is damaged or incomplete ({what}): {_one_line(exc)}") from None
+
+
+def read_transfer_matrix(path: str | Path) -> TransferMatrix:
+    """Read a transfer-matrix file; refuse another schema or version, a damaged file or a field
+    that ``TransferMatrix`` refuses, with one clear line."""
+    f = _open(path, TRANSFER_MATRIX_SCHEMA, TRANSFER_MATRIX_VERSION)
+
+    def read():
         with f:
             attrs = {}
             for name in _SCALAR_ATTRS:
-                value = f.attrs[name]
-                attrs[name] = value.decode() if isinstance(value, bytes) else value.item() if hasattr(value, "item") else value
-            arrays = {name: f[name][()] for name in _OP_FIELDS}
-            H, H_in, omega = f["H"][()], f["H_inertial"][()], f["omega_rad_s"][()]
-            lin, iso = f["checks/linearity_error"][()], f["checks/isotropy_error"][()]
-            settings = json.loads(f.attrs["settings_json"])
-    except (KeyError, OSError, ValueError) as exc:
-        raise FileFormatError(f"{path} is damaged or incomplete: {exc}") from None
-    n_op, n_f = len(arrays["airspeed_m_s"]), len(omega)
-    if H.shape != (n_op, n_f, 6, 6) or H_in.shape != H.shape:
-        raise FileFormatError(f"{path} is damaged: H has shape {H.shape}, expected {(n_op, n_f, 6, 6)}")
-    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(omega))):
-        raise FileFormatError(f"{path} is damaged: H holds non-finite values")
-    return TransferMatrix(**attrs, **arrays, omega_rad_s=omega, H=H, H_inertial=H_in, linearity_error=lin,
-                          isotropy_error=iso, settings=settings)
+                if name not in f.attrs:
+                    raise FileFormatError(f"attribute {name} is missing")
+                attrs[name] = _scalar(f.attrs[name])
+            arrays = {name: _dataset(f, name) for name in _OP_FIELDS}
+            text = _text(_scalar(f.attrs.get("settings_json")))
+            if not isinstance(text, str):
+                raise FileFormatError("attribute settings_json is missing or not text")
+            try:
+                settings = json.loads(text)
+            except ValueError:
+                raise FileFormatError("attribute settings_json is not JSON") from None
+            return TransferMatrix(**attrs, **arrays, omega_rad_s=_dataset(f, "omega_rad_s"), H=_dataset(f, "H"),
+                                  H_inertial=_dataset(f, "H_inertial"),
+                                  linearity_error=_dataset(f, "checks/linearity_error"),
+                                  isotropy_error=_dataset(f, "checks/isotropy_error"), settings=settings)
+    return _read_checked(path, read, "transfer matrix")
 
 
 AIRCRAFT_SCHEMA = "tmflutter.aircraft_model"
@@ -142,21 +201,29 @@ def write_aircraft_model(path: str | Path, model) -> None:
 
 def read_aircraft_model(path: str | Path | None = None) -> AircraftModel:
     """Read an aircraft model file (a shipped one by name; None: the shipped generic turboprop);
-    refuse another schema or version with one clear line."""
+    refuse another schema or version, a damaged file or a field that ``AircraftModel`` refuses,
+    with one clear line."""
     path = locate(path, "aircraft model")
     f = _open(path, AIRCRAFT_SCHEMA, AIRCRAFT_VERSION)
-    try:
-        with f:
-            def text(v):
-                return v.decode() if isinstance(v, bytes) else str(v)
-            return AircraftModel(
-                name=text(f.attrs["name"]), frequency_hz=f["frequency_hz"][()],
-                labels=tuple(text(x) for x in f["labels"][()]), rigid=f["rigid"][()],
-                damping_ratio=f["damping_ratio"][()], k_red=f["k_red"][()], Q_gen=f["Q_gen"][()],
-                reference_chord_m=float(f.attrs["reference_chord_m"]), mach=float(f.attrs["mach"]),
-                hub_names=tuple(text(x) for x in f["hub_names"][()]), hub_shapes=f["hub_shapes"][()],
-                gyroscopic=f["G_gen"][()], rotor_angular_momentum=float(f.attrs["rotor_angular_momentum_kg_m2_s"]),
-                parameters=text(f.attrs["parameters_toml"]))
-    except (KeyError, OSError, ValueError) as exc:
-        raise FileFormatError(f"{path} is damaged or incomplete: {exc}") from None
 
+    def strings(name):
+        values = _dataset(f, name)
+        if not isinstance(values, np.ndarray) or values.ndim != 1:
+            raise FileFormatError(f"{name} must be a list of text")
+        return tuple(_text(x) for x in values)
+
+    def attribute(name):
+        if name not in f.attrs:
+            raise FileFormatError(f"attribute {name} is missing")
+        return _scalar(f.attrs[name])
+
+    def read():
+        with f:
+            return AircraftModel(
+                name=attribute("name"), frequency_hz=_dataset(f, "frequency_hz"), labels=strings("labels"),
+                rigid=_dataset(f, "rigid"), damping_ratio=_dataset(f, "damping_ratio"), k_red=_dataset(f, "k_red"),
+                Q_gen=_dataset(f, "Q_gen"), reference_chord_m=attribute("reference_chord_m"), mach=attribute("mach"),
+                hub_names=strings("hub_names"), hub_shapes=_dataset(f, "hub_shapes"), gyroscopic=_dataset(f, "G_gen"),
+                rotor_angular_momentum=attribute("rotor_angular_momentum_kg_m2_s"),
+                parameters=attribute("parameters_toml"))
+    return _read_checked(path, read, "aircraft model")

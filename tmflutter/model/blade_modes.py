@@ -22,7 +22,7 @@ from ..inputs.case import check_blade_model
 from ..inputs.propeller import Propeller
 from ..inputs.settings import IdentificationSettings
 from ..present.progress import Progress
-from .mjmodel import CompiledModel, build_model
+from .mjmodel import CompiledModel, build_model, mujoco_warnings
 from .simulate import steady_state
 
 KINDS = ("oop", "ip", "tor")
@@ -62,11 +62,12 @@ def _linearize(cm: CompiledModel, rotor_speed_rad_s: float, spin_sign: float, bl
     A[:n, n:] = np.eye(n)
     hq, hv = 1e-6, 1e-4
     zero = np.zeros(n)
-    for j in range(n):
-        e = np.zeros(n)
-        e[j] = 1.0
-        A[n:, j] = (acceleration(hq * e, zero) - acceleration(-hq * e, zero)) / (2 * hq)
-        A[n:, n + j] = (acceleration(zero, hv * e) - acceleration(zero, -hv * e)) / (2 * hv)
+    with mujoco_warnings():
+        for j in range(n):
+            e = np.zeros(n)
+            e[j] = 1.0
+            A[n:, j] = (acceleration(hq * e, zero) - acceleration(-hq * e, zero)) / (2 * hq)
+            A[n:, n + j] = (acceleration(zero, hv * e) - acceleration(zero, -hv * e)) / (2 * hv)
     return A
 
 

@@ -18,6 +18,7 @@ weld or position actuators.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
@@ -260,6 +261,29 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
         blades=blades)
 
 
+@contextmanager
+def mujoco_warnings():
+    """Collect MuJoCo's warnings during a run instead of letting it print them on stdout (which
+    belongs to ``--json``); the run's checks report them."""
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+
+def compile_mjcf(mjcf: str) -> mujoco.MjModel:
+    """MuJoCo's model of an MJCF text; its complaint (several lines) as one ``InputError`` line."""
+    with mujoco_warnings():
+        try:
+            return mujoco.MjModel.from_xml_string(mjcf)
+        except ValueError as exc:
+            raise InputError(f"MuJoCo refuses the propeller model: {' '.join(str(exc).split())}") from None
+
+
 @dataclass
 class CompiledModel:
     """A compiled propeller model with the indices the simulation loop needs."""
@@ -287,7 +311,8 @@ class CompiledModel:
     def mass_matrix(self) -> np.ndarray:
         """MuJoCo's joint-space mass matrix at the initial state, armature included, (nv, nv)."""
         data = mujoco.MjData(self.model)
-        mujoco.mj_forward(self.model, data)
+        with mujoco_warnings():
+            mujoco.mj_forward(self.model, data)
         full = np.zeros((self.model.nv, self.model.nv))
         mujoco.mj_fullM(self.model, data, full)
         return full
@@ -309,7 +334,7 @@ class CompiledModel:
 
 
 def compile_model(desc: ModelDescription) -> CompiledModel:
-    model = mujoco.MjModel.from_xml_string(desc.mjcf)
+    model = compile_mjcf(desc.mjcf)
 
     def jid(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)

@@ -18,7 +18,6 @@ import ctypes
 import glob
 import math
 import os
-from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -26,10 +25,10 @@ import mujoco
 import numpy as np
 
 from ..errors import SimulationError
-from ..inputs.settings import AERO_MODELS
+from ..conventions import AERO_MODELS
 from . import aero
 from .kernels import run_loop
-from .mjmodel import CompiledModel
+from .mjmodel import CompiledModel, mujoco_warnings
 
 
 @lru_cache(maxsize=1)
@@ -254,19 +253,6 @@ def simulate(cm: CompiledModel, traj: Trajectory, rotor_speed_rad_s: float, spin
                  sections.new_work(), params, data.xfrc_applied, aero_on, loads, spin)
     check_run(data, loads, omega, cm.spin_dof, what, messages)
     return RunResult(traj.time_s.copy(), loads, spin)
-
-
-@contextmanager
-def mujoco_warnings():
-    """Collect MuJoCo's warnings during a run instead of letting it print them on stdout (which
-    belongs to ``--json``); the run's checks report them."""
-    messages: list[str] = []
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(messages.append)
-    try:
-        yield messages
-    finally:
-        mujoco.set_mju_user_warning(previous)
 
 
 def check_run(data: mujoco.MjData, loads: np.ndarray, omega: float, spin_dof: int, what: str,

@@ -11,7 +11,8 @@ from ..aircraft_model import AircraftModel
 from ..errors import InputError
 from ..inputs.propeller import OperatingPoint, Propeller, load_propeller
 from ..inputs.pylon import PylonModel
-from ..inputs.settings import BLADE_MODELS, IdentificationSettings
+from ..conventions import BLADE_MODELS
+from ..inputs.settings import IdentificationSettings
 from ..inputs.variants import Variant, load_variants, variants_path
 from ..io.files import file_sha256
 from ..io.hdf5 import read_aircraft_model

@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from .. import __version__
-from ..inputs.settings import BLADE_MODELS
+from ..conventions import BLADE_MODELS
 from ..io.files import save_figure, write_json, write_text
 from .table import ANTISYMMETRY_LIMIT, CHART_DERIVATIVES, SensitivityTable
 

@@ -25,8 +25,8 @@ from ..inputs.pylon import PylonModel
 from ..inputs.settings import IdentificationSettings
 from ..model import aero
 from ..model.kernels import run_free_loop
-from ..model.mjmodel import CARRIER_JOINTS, build_model, describe_model
-from ..model.simulate import check_run, mujoco_step_addresses, mujoco_warnings
+from ..model.mjmodel import CARRIER_JOINTS, build_model, describe_model, mujoco_warnings
+from ..model.simulate import check_run, mujoco_step_addresses
 from ..model.trim import TrimResult, trim_windmilling
 from ..present.progress import Progress
 from ..units import HZ_TO_RAD_S
@@ -131,7 +131,11 @@ def build_mounted_model(prop: Propeller, collective_rad: float, blades: str, set
         carrier.add_joint(name=f"pivot_{name}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis, pos=[-a, 0.0, 0.0],
                           stiffness=[K[name], 0.0, 0.0], damping=[damping, 0.0, 0.0])
     spec.option.timestep = timestep_s
-    model = spec.compile()
+    with mujoco_warnings():
+        try:
+            model = spec.compile()
+        except ValueError as exc:
+            raise InputError(f"MuJoCo refuses the mounted propeller model: {' '.join(str(exc).split())}") from None
 
     def jid(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)

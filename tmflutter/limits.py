@@ -1,0 +1,68 @@
+"""Physical ranges of the inputs, in one place, with the reason for each bound.
+
+Every reader and every data type checks its fields against these ranges with ``check_range``, so a
+value that no propeller, flight condition or identification can have is refused with one line that
+names the field, the range and the value — never carried on into a number.  SI units.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from .errors import InputError
+
+# Flight condition.  Below 1 m/s the free stream's loads vanish against the rounding of the rotor's
+# inertial loads and the derivatives' normalization by q∞ = ½ρV² degenerates; the strip theory is
+# incompressible, so the airspeed stays below the speed of sound.
+AIRSPEED_M_S = (1.0, 400.0)
+# 1 rpm to 100 000 rpm: the identification also needs one revolution per record (identify).
+ROTOR_SPEED_RAD_S = (2.0 * math.pi / 60.0, 1e5 * 2.0 * math.pi / 60.0)
+# 1 % of sea level (above 30 km) to four times sea level.
+DENSITY_KG_M3 = (0.01, 5.0)
+SPEED_OF_SOUND_M_S = (100.0, 1000.0)
+
+# The rotor.  A 5 cm model propeller to a 50 m rotor.
+RADIUS_M = (0.05, 50.0)
+MASS_PER_LENGTH_KG_M = (1e-6, 1e4)
+# A solid steel bar of 0.3 m diameter has EI = 8e7 N m²: 1e10 is beyond any blade.
+STIFFNESS_N_M2 = (1e-6, 1e10)
+HUB_MASS_KG = (1e-6, 1e5)
+HUB_INERTIA_KG_M2 = (1e-9, 1e5)
+COLLECTIVE_RAD = (-0.5 * math.pi, 0.5 * math.pi)
+
+# Identification.  Below 1e-8 (rad or m) a pulse's load increments sink into the rounding of the
+# rotor's loads: the linearity check of G5 reads 1.3e-7 at 1e-8, 1.3e-5 at 1e-10 and 7e-4 at 1e-12
+# (it grows as 1/amplitude).
+PULSE_AMPLITUDE = (1e-8, 1.0)
+TIMESTEP_S = (1e-7, 1e-2)
+DURATION_S = (1e-3, 100.0)
+LINEARITY_FACTOR = (0.0, 10.0)
+
+# The pylon model and the stability map.
+PIVOT_DISTANCE_M = (0.0, 20.0)
+PYLON_INERTIA_KG_M2 = (1e-6, 1e7)
+SUPPORT_FREQUENCY_HZ = (1e-3, 1000.0)
+
+# Results of the identification (a transfer-matrix file): loads per unit motion up to 1e12 N/m.
+TRANSFER_MATRIX_ENTRY = 1e12
+
+
+def is_number(value) -> bool:
+    """A real number that is not a bool (TOML and HDF5 give bools where numbers are expected)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def check_range(value, name: str, limits: tuple[float, float], unit: str = "", low_open: bool = False) -> float:
+    """``value`` as a float if it is a finite number within ``limits`` (closed; open below with
+    ``low_open``), else an ``InputError`` naming ``name``, the range and the value."""
+    lo, hi = limits
+    unit_text = f" {unit}" if unit else ""
+    if not is_number(value):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    below = value <= lo if low_open else value < lo
+    if not math.isfinite(value) or below or value > hi:
+        bracket = "(" if low_open else "["
+        raise InputError(f"{name} must lie in {bracket}{lo:g}, {hi:g}]{unit_text}, got {value:g}")
+    return value
