@@ -111,9 +111,8 @@ def test_bad_transfer_matrix_files(workdir, capsys):
 
 
 def test_bad_arguments_exit_non_zero(workdir):
-    with pytest.raises(SystemExit) as info:
-        main(["identify", str(workdir / "g5.toml"), "--airspeed", "-5", "-o", "x.h5"])
-    assert info.value.code != 0
+    assert main(["identify", str(workdir / "g5.toml"), "--airspeed", "-5", "-o", "x.h5"]) == 2
+    assert main(["--version"]) == 0
 
 
 def test_debug_shows_the_traceback(workdir):
@@ -130,9 +129,7 @@ def test_debug_shows_the_traceback(workdir):
     (["identify", "{toml}", "--aero", "potential", "-o", "x.h5"], "invalid choice"),
 ])
 def test_argument_errors_are_one_line(workdir, capsys, argv, message):
-    with pytest.raises(SystemExit) as info:
-        main([a.format(toml=workdir / "g5.toml") for a in argv])
-    assert info.value.code == 2
+    assert main([a.format(toml=workdir / "g5.toml") for a in argv]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and message in err
 

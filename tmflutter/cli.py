@@ -688,7 +688,10 @@ def main(argv=None) -> int:
     import matplotlib
     matplotlib.use("Agg")  # the command line draws into files only
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # an argument error (one line on stderr, exit 2), --help or --version (0)
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return args.func(args)
     except TmflutterError as exc:

@@ -256,9 +256,10 @@ class Blade:
         check_positive(self.root_radius_m, "blade root_radius_m")
         if not (isinstance(self.n_sections, int) and 4 <= self.n_sections <= 400):
             raise InputError(f"blade n_sections must be an integer between 4 and 400, got {self.n_sections}")
-        check_positive(self.torsion_radius_of_gyration_over_chord, "blade torsion_radius_of_gyration_over_chord")
-        if self.torsion_radius_of_gyration_over_chord > 1.0:
-            raise InputError("blade torsion_radius_of_gyration_over_chord must not exceed 1")
+        # a section's mass spread over less than 1 % of its chord has no rotational inertia to speak of
+        # (MuJoCo refuses bodies without one)
+        check_range(self.torsion_radius_of_gyration_over_chord, "blade torsion_radius_of_gyration_over_chord",
+                    (0.01, 1.0))
         check_finite(self.sweep_m, "blade sweep_m")
 
     @classmethod

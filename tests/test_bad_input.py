@@ -1,0 +1,302 @@
+"""Every bad input of issue 12's survey: exit 2, one line naming the problem, no traceback, no file
+written or replaced — or, where the input is valid after all, the same result as the canonical one."""
+
+import json
+import os
+import shutil
+from dataclasses import replace
+
+import h5py
+import numpy as np
+import pytest
+
+from tmflutter.cli import main
+from tmflutter.io.hdf5 import write_transfer_matrix
+
+from support import AIRCRAFT_MODEL, G5, VARIANTS, cases
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    """A directory with copies of G5 and its variants, as the working directory."""
+    shutil.copy(G5, tmp_path / "g5.toml")
+    shutil.copy(VARIANTS, tmp_path / "variants.toml")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def refused(capsys, argv, message, workdir=None):
+    """Run the command line: exit 2, exactly one line on stderr that contains ``message``, nothing on
+    stdout, no traceback, and (with ``workdir``) no file added to it or changed in it."""
+    before = _snapshot(workdir) if workdir else None
+    assert main([str(a) for a in argv]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    # "tmflutter: error: …", or argparse's "tmflutter identify: error: argument …"
+    assert len(lines) == 1 and lines[0].startswith("tmflutter") and ": error: " in lines[0], captured.err
+    assert message in lines[0], lines[0]
+    assert "Traceback" not in captured.err and captured.out == ""
+    if workdir:
+        assert _snapshot(workdir) == before
+        assert not (workdir / "MUJOCO_LOG.TXT").exists()
+    return lines[0]
+
+
+def _snapshot(folder):
+    return {p.name: (p.stat().st_size, p.stat().st_mtime_ns) for p in folder.iterdir()}
+
+
+def _toml_with(workdir, text):
+    path = workdir / "g5.toml"
+    path.write_text(path.read_text() + "\n" + text + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def two_speeds(g5):
+    """Rigid G5, quasi-steady, identified at 120 and 142 m/s with short records (for the aircraft)."""
+    from tmflutter.identify import identify
+    prop, settings = g5
+    settings = replace(settings, record_s=0.3, df_hz=0.5)
+    ops = [replace(prop.reference, airspeed_m_s=v) for v in (120.0, 142.0)]
+    return identify(cases(prop, settings, "rigid", "quasi-steady", ops))
+
+
+@pytest.fixture
+def h5_file(tmp_path, g5_quasi_steady):
+    """A fresh copy of a G5 transfer-matrix file to damage."""
+    path = tmp_path / "h.h5"
+    write_transfer_matrix(path, g5_quasi_steady)
+    return path
+
+
+def _attr(path, name, value):
+    with h5py.File(path, "a") as f:
+        f.attrs[name] = value
+    return path
+
+
+def _dataset(path, name, value):
+    with h5py.File(path, "a") as f:
+        del f[name]
+        f[name] = value
+    return path
+
+
+# ---- example 1: pulse amplitudes below what the identification resolves ---------------------------
+
+@pytest.mark.parametrize("field", ["rotation_amplitude_rad", "translation_amplitude_m"])
+def test_a_vanishing_pulse_amplitude_is_refused(workdir, capsys, field):
+    toml = _toml_with(workdir, f"[identification]\n{field} = 1e-300")
+    refused(capsys, ["identify", toml, "--quiet", "-o", workdir / "H.h5"], f"{field} must lie in [1e-08", workdir)
+
+
+def test_an_all_zero_response_fails_the_resolution_check(g5_quasi_steady):
+    """The self-check that cannot pass on a degenerate result: an H of zeros."""
+    from tmflutter.transfer_matrix import RESOLUTION_LIMIT, response_resolution
+    assert response_resolution(g5_quasi_steady)[0] > 1e-3  # G5: 2e-2
+    zero = replace(g5_quasi_steady, H=np.zeros_like(g5_quasi_steady.H))
+    assert not response_resolution(zero)[0] >= RESOLUTION_LIMIT
+    silent = replace(zero, H_inertial=np.zeros_like(zero.H))
+    assert not response_resolution(silent)[0] >= RESOLUTION_LIMIT
+
+
+# ---- example 2: the rotation attribute of a file --------------------------------------------------
+
+@pytest.mark.parametrize("value", ["Clockwise", "bogus", 5])
+def test_a_misspelled_rotation_sense_is_refused(h5_file, capsys, value):
+    _attr(h5_file, "rotation", value)
+    refused(capsys, ["pylon", h5_file, "--json"], "rotation must be one of clockwise, counterclockwise")
+
+
+# ---- example 3: non-physical numbers in a file ----------------------------------------------------
+
+@pytest.mark.parametrize("name, value, message", [
+    ("radius_m", np.nan, "radius_m must lie in"),
+    ("polar_inertia_kg_m2", -13.7, "polar_inertia_kg_m2 must lie in"),
+])
+def test_non_physical_attributes_are_refused(h5_file, capsys, name, value, message):
+    _attr(h5_file, name, value)
+    refused(capsys, ["derivatives", h5_file, "--json"], message)
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("airspeed_m_s", [np.nan], "airspeed_m_s[0] must lie in"),
+    ("density_kg_m3", [0.0], "density_kg_m3[0] must lie in [0.01, 5]"),
+    ("density_kg_m3", [-1.225], "density_kg_m3[0] must lie in"),
+    ("density_kg_m3", [np.nan], "density_kg_m3[0] must lie in"),
+    ("rotor_speed_rad_s", [-167.55], "rotor_speed_rad_s[0] must lie in"),
+])
+def test_non_physical_operating_points_are_refused(h5_file, capsys, name, value, message):
+    _dataset(h5_file, name, np.array(value))
+    refused(capsys, ["derivatives", h5_file, "--json"], message)
+
+
+def test_a_real_H_is_refused(h5_file, capsys):
+    with h5py.File(h5_file, "a") as f:
+        real = f["H"][()].real
+    _dataset(h5_file, "H", real)
+    refused(capsys, ["derivatives", h5_file], "H must be a complex array")
+
+
+def test_reversed_base_frequencies_are_refused(h5_file, capsys):
+    with h5py.File(h5_file, "a") as f:
+        omega = f["omega_rad_s"][()]
+    _dataset(h5_file, "omega_rad_s", omega[::-1].copy())
+    refused(capsys, ["derivatives", h5_file, "--json"], "omega_rad_s must start at 0 and increase")
+
+
+def test_the_aircraft_with_a_bad_density_or_chord_is_refused(tmp_path, two_speeds, capsys):
+    h = tmp_path / "h.h5"
+    write_transfer_matrix(h, two_speeds)
+    _dataset(h, "density_kg_m3", np.array([-1.225, 1.225]))
+    refused(capsys, ["aircraft", h, "--speeds", "120:142:11", "--json"], "density_kg_m3[0] must lie in")
+    model = tmp_path / "model.h5"
+    shutil.copy(AIRCRAFT_MODEL, model)
+    _attr(model, "reference_chord_m", 0.0)
+    write_transfer_matrix(h, two_speeds)
+    refused(capsys, ["aircraft", h, "--model", model, "--speeds", "120:142:11", "--json"],
+            "reference_chord_m must be a number in (0, 100] m")
+
+
+# ---- example 4: radial tables and magnitudes ------------------------------------------------------
+
+@pytest.mark.parametrize("element, message", [
+    ("true", "must be a list of numbers, got an element True"),
+    ('"1e4"', "must be a list of numbers, got an element '1e4'"),
+    ("1e300", "EI_oop_N_m2 must lie in [1e-06, 1e+10] N m^2"),
+])
+def test_radial_tables_hold_numbers_within_range(workdir, capsys, element, message):
+    """G5's out-of-plane stiffness table with every value replaced by ``element``."""
+    text = (workdir / "g5.toml").read_text()
+    start = text.index("EI_oop_N_m2")
+    end = text.index("\n", start)
+    line = text[start:end]
+    values = line[line.index("values"):line.rindex("]") + 1]
+    n = values.count(",") + 1
+    (workdir / "g5.toml").write_text(text[:start] + line.replace(values, f"values = [{', '.join([element] * n)}]")
+                                     + text[end:])
+    refused(capsys, ["modes", workdir / "g5.toml", "--json"], message, workdir)
+
+
+@pytest.mark.parametrize("section, line, message", [
+    ("[hub]", "mass_kg = 1e300", "hub mass_kg must lie in"),
+    ("[operating_point]", "rotor_speed_rpm = 1e-300", "rotor_speed_rpm must lie in [1, 100000] rpm"),
+    ("[operating_point]", "airspeed_m_s = 1e-4", "airspeed_m_s must lie in [1, 400] m/s"),
+])
+def test_inputs_that_used_to_fail_a_self_check_are_refused_outright(workdir, capsys, section, line, message):
+    text = (workdir / "g5.toml").read_text()
+    key = line.split(" = ")[0]
+    start = text.index(section)
+    at = text.index(f"\n{key} ", start) + 1
+    end = text.index("\n", at)
+    (workdir / "g5.toml").write_text(text[:at] + line + text[end:])
+    refused(capsys, ["identify", workdir / "g5.toml", "--quiet", "-o", workdir / "H.h5"], message, workdir)
+
+
+# ---- example 5: options ----------------------------------------------------------------------------
+
+def test_an_airspeed_twice_is_refused(workdir, capsys):
+    refused(capsys, ["identify", "g5.toml", "--airspeed", "100", "100", "--quiet", "-o", "H.h5"],
+            "lists an airspeed twice", workdir)
+
+
+def test_jobs_are_bounded_by_the_machine(workdir, capsys):
+    n = len(os.sched_getaffinity(0))
+    refused(capsys, ["identify", "g5.toml", "--jobs", str(n + 1), "-o", "H.h5"], f"exceed the {n} CPUs")
+    refused(capsys, ["sensitivity", "--jobs", "40", "-o", "study"], "CPUs of this machine")
+
+
+def test_mode_count_is_bounded(workdir, capsys):
+    refused(capsys, ["modes", "g5.toml", "--n-modes", "1000000"], "at most 100")
+
+
+# ---- example 6: what used to be an internal error ---------------------------------------------------
+
+def test_aircraft_json_without_a_file(capsys):
+    refused(capsys, ["aircraft", "--json"], "give the transfer-matrix file of the propeller, or --no-propeller")
+
+
+def test_a_5000_digit_integer(workdir, capsys):
+    refused(capsys, ["identify", "g5.toml", "--jobs", "9" * 5000, "-o", "H.h5"], "is not an integer")
+    toml = workdir / "g5.toml"
+    text = toml.read_text()
+    toml.write_text(text.replace("n_blades = 5", "n_blades = " + "5" * 5000))
+    refused(capsys, ["identify", toml, "-o", "H.h5"], "integer of more than 4300 digits", workdir)
+
+
+def test_a_deeply_nested_array(workdir, capsys):
+    toml = _toml_with(workdir, "[identification]\nrecord_s = " + "[" * 5000 + "]" * 5000)
+    refused(capsys, ["identify", toml, "-o", "H.h5"], "nests its arrays or tables too deeply", workdir)
+
+
+def test_schema_version_must_be_one_integer(h5_file, capsys):
+    _attr(h5_file, "schema_version", [1, 1])
+    refused(capsys, ["derivatives", h5_file], "schema_version must be one integer")
+
+
+def test_settings_must_be_a_table(h5_file, capsys):
+    _attr(h5_file, "settings_json", "[]")
+    refused(capsys, ["derivatives", h5_file], "settings must be a table (a JSON object)")
+
+
+def test_H_stored_as_a_group(h5_file, capsys):
+    with h5py.File(h5_file, "a") as f:
+        del f["H"]
+        f.create_group("H")
+    refused(capsys, ["pylon", h5_file], "H is not a dataset")
+
+
+def test_a_nan_airspeed_in_a_multi_speed_file(tmp_path, two_speeds, capsys):
+    h = tmp_path / "h.h5"
+    write_transfer_matrix(h, two_speeds)
+    _dataset(h, "airspeed_m_s", np.array([120.0, np.nan]))
+    refused(capsys, ["aircraft", h, "--json"], "airspeed_m_s[1] must lie in")
+
+
+def test_a_300_character_file_name(workdir, capsys):
+    refused(capsys, ["identify", "g5.toml", "-o", "x" * 300 + ".h5"], "the file name is longer than", workdir)
+
+
+def test_a_section_without_inertia(workdir, capsys):
+    toml = workdir / "g5.toml"
+    toml.write_text(toml.read_text().replace("torsion_radius_of_gyration_over_chord = 0.25",
+                                             "torsion_radius_of_gyration_over_chord = 1e-9"))
+    refused(capsys, ["identify", toml, "--blades", "elastic", "-o", "H.h5"],
+            "torsion_radius_of_gyration_over_chord must lie in [0.01, 1]", workdir)
+
+
+# ---- example 8: where outputs go ------------------------------------------------------------------
+
+def test_the_output_must_not_be_the_input(workdir, capsys, h5_file):
+    refused(capsys, ["model", "g5.toml", "--collective-deg", "30", "--mjcf", "g5.toml"], "it is an input", workdir)
+    refused(capsys, ["derivatives", h5_file, "--plot", h5_file], "it is an input")
+    refused(capsys, ["pylon", h5_file, "--model", "g5.toml", "--plot", "g5.toml"], "it is an input", workdir)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "symlink", "device"])
+def test_outputs_never_replace_a_fifo_a_link_or_a_device(workdir, capsys, kind):
+    target = workdir / "out.xml"
+    if kind == "fifo":
+        os.mkfifo(target)
+        message = "not a regular file"
+    elif kind == "symlink":
+        (workdir / "elsewhere.xml").write_text("keep me")
+        target.symlink_to(workdir / "elsewhere.xml")
+        message = "it is a symbolic link"
+    else:
+        target = "/dev/null"
+        message = "not a regular file"
+    refused(capsys, ["model", "g5.toml", "--collective-deg", "30", "--mjcf", target], message, workdir)
+    if kind == "symlink":
+        assert (workdir / "elsewhere.xml").read_text() == "keep me"
+
+
+# ---- JSON -----------------------------------------------------------------------------------------
+
+def test_json_never_holds_nan(capsys):
+    from tmflutter.cli import _print_json
+    with pytest.raises(Exception, match="non-finite"):
+        _print_json({"x": float("nan")})
+    _print_json({"x": None, "y": 1.5})
+    assert json.loads(capsys.readouterr().out) == {"x": None, "y": 1.5}
