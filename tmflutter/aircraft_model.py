@@ -18,6 +18,9 @@ import numpy as np
 from .errors import InputError
 
 HUB_FROM_MODEL = np.diag([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
+# Generalized forces per unit q∞, hub shapes and gyroscopic terms of mass-normalized modes: far below
+# this in any aircraft (the flutter equation's products must stay finite).
+ENTRY_LIMIT = 1e12
 
 
 def _is_real(value) -> bool:
@@ -118,8 +121,10 @@ class AircraftModel:
         if len(k) < 2 or k[0] != 0.0 or np.any(np.diff(k) <= 0.0):
             raise InputError("k_red must start at 0 and increase (at least two reduced frequencies)")
         Q = np.asarray(self.Q_gen)
-        if Q.dtype.kind != "c" or Q.shape != (len(k), n, n) or not np.all(np.isfinite(Q)):
-            raise InputError(f"Q_gen must be a finite complex array of shape {(len(k), n, n)}")
+        if Q.dtype.kind != "c" or Q.shape != (len(k), n, n) or not np.all(np.isfinite(Q)) or \
+                np.max(np.abs(Q), initial=0.0) > ENTRY_LIMIT:
+            raise InputError(f"Q_gen must be a finite complex array of shape {(len(k), n, n)}, entries below "
+                             f"{ENTRY_LIMIT:g}")
         c, mach = self.reference_chord_m, self.mach
         if not (_is_real(c) and 0.0 < c <= 100.0):
             raise InputError(f"reference_chord_m must be a number in (0, 100] m, got {c!r}")
@@ -128,9 +133,11 @@ class AircraftModel:
         if not all(isinstance(x, str) for x in self.hub_names):
             raise InputError("hub_names must be texts")
         shapes = _real_array(self.hub_shapes, "hub_shapes", 3)
-        if shapes.shape != (len(self.hub_names), 6, n):
-            raise InputError(f"hub_shapes must have shape {(len(self.hub_names), 6, n)}, got {shapes.shape}")
+        if shapes.shape != (len(self.hub_names), 6, n) or np.max(np.abs(shapes), initial=0.0) > ENTRY_LIMIT:
+            raise InputError(f"hub_shapes must have shape {(len(self.hub_names), 6, n)}, entries below {ENTRY_LIMIT:g}")
         G = _real_array(self.gyroscopic, "gyroscopic", 2)
+        if np.max(np.abs(G), initial=0.0) > ENTRY_LIMIT:
+            raise InputError(f"the gyroscopic matrix G_gen holds entries beyond {ENTRY_LIMIT:g}")
         if G.shape != (n, n) or np.max(np.abs(G + G.T), initial=0.0) > 1e-9 * max(np.max(np.abs(G), initial=0.0), 1.0):
             raise InputError(f"the gyroscopic matrix G_gen must be skew ({n} × {n})")
         h = self.rotor_angular_momentum

@@ -702,6 +702,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("tmflutter: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a path the file system refuses (too long, no permission, …), or a full disk
+        if args.debug:
+            raise
+        name = str(exc.filename or "")
+        name = name if len(name) <= 60 else name[:57] + "..."
+        print(f"tmflutter: error: cannot use {name or 'a file'}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except Exception as exc:  # an error the code did not foresee: still one line by default
         if args.debug:
             raise

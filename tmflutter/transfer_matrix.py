@@ -111,7 +111,8 @@ class TransferMatrix:
         for name, limits in (("airspeed_m_s", AIRSPEED_M_S), ("rotor_speed_rad_s", ROTOR_SPEED_RAD_S),
                              ("density_kg_m3", DENSITY_KG_M3), ("collective_rad", COLLECTIVE_RAD),
                              ("thrust_N", (-1e9, 1e9)), ("torque_Nm", (-1e9, 1e9)),
-                             ("linearity_error", (0.0, 1e300)), ("isotropy_error", (0.0, 1e300))):
+                             # relative changes: the isotropy pairs' by construction at most 2
+                             ("linearity_error", (0.0, 1e6)), ("isotropy_error", (0.0, 2.0))):
             values = _per_operating_point(getattr(self, name), name, n_op)
             for k, v in enumerate(values):
                 check_range(v, f"{name}[{k}]", limits)

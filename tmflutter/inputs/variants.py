@@ -96,8 +96,10 @@ def variants_from_dict(data: dict, source: str) -> dict[str, Variant]:
         blades = t.raw("blades", ["rigid", "elastic"])
         if not isinstance(blades, list):
             raise InputError(f"field 'blades' in [{name}] of {source} must be a list")
-        v = Variant(name=name, parameter=t.string("parameter"), kind=t.string("kind", "none"),
-                    value=t.number("value", 0.0), blades=tuple(blades))
+        kind = t.string("kind", "none")
+        # a change needs its size: no default value but for the nominal ("none")
+        v = Variant(name=name, parameter=t.string("parameter"), kind=kind,
+                    value=t.number("value", 0.0) if kind == "none" else t.number("value"), blades=tuple(blades))
         t.finish()
         if name == "nominal" and v.parameter != "none":
             raise InputError(f"[nominal] of {source} must leave the blade unchanged (parameter = \"none\")")

@@ -61,13 +61,21 @@ def check_writable(path: str | Path, inputs=()) -> None:
         raise InputError(f"cannot write {str(path)!r}: not a file name")
     if len(os.fsencode(path.name)) > MAX_NAME_BYTES:
         raise InputError(f"cannot write {path.name[:40]}…: the file name is longer than {MAX_NAME_BYTES} bytes")
+    try:
+        path.is_symlink()
+    except OSError as exc:
+        raise InputError(f"cannot write {str(path)[:60]}: {exc.strerror or exc}") from None
     if path.is_symlink():
         raise InputError(f"will not write {path}: it is a symbolic link (give the path of a regular file or a new one)")
     if path.exists() and not path.is_file():
         kind = "a directory" if path.is_dir() else "not a regular file (a FIFO, device or socket)"
         raise InputError(f"will not write {path}: it is {kind}")
     for given in inputs:
-        if given is not None and path.exists() and Path(given).exists() and os.path.samefile(path, given):
+        try:
+            same = given is not None and path.exists() and Path(given).exists() and os.path.samefile(path, given)
+        except OSError:  # an input path the file system refuses is no file this could be
+            same = False
+        if same:
             raise InputError(f"will not write {path}: it is an input of this command")
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: directory {folder} does not exist")

@@ -44,9 +44,16 @@ def shipped_directory(kind: str) -> Path:
                          "(pip install -e . in the checkout)") from None
 
 
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except OSError:  # e.g. a name too long for the file system: no file of that name
+        return False
+
+
 def _is_kind(path: Path, kind: str) -> bool:
     suffix, marker = KINDS[kind][2], KINDS[kind][3]
-    if path.suffix != suffix or not path.is_file():
+    if path.suffix != suffix or not _is_file(path):
         return False
     if marker is None:
         return True
@@ -74,7 +81,7 @@ def locate(given: str | Path | None, kind: str) -> Path:
     directory holds).  A path that does not exist is returned as given, for the reader to report."""
     if given is not None:
         path = Path(given)
-        if path.is_file() or not is_name(given):
+        if not is_name(given) or _is_file(path):
             return path
     name = DEFAULTS[kind] if given is None else str(given)
     shipped = shipped_directory(kind) / f"{name}{KINDS[kind][2]}"

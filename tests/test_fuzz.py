@@ -1,0 +1,467 @@
+"""Property-based fuzz of every input the command line reads — propeller, variants and pylon TOML;
+transfer-matrix and aircraft HDF5 files; the options — against the contract of issue 12: exit 2 with
+one line on stderr, no traceback, nothing on stdout and no output file; or exit 0 with a result
+identical to the unmodified input's (a removed field whose default is the file's value, an integer
+written as a float).  The mutations are the survey's kinds: fields removed, retyped, set non-finite or
+out of range, tables dropped, files truncated.  A fixed seed (derandomized); more examples with -m slow."""
+
+import contextlib
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings, strategies as st
+
+from tmflutter.cli import main
+from tmflutter.io.hdf5 import read_aircraft_model, write_aircraft_model, write_transfer_matrix
+
+from support import AIRCRAFT_MODEL, G5, ROOT, VARIANTS, cases
+from support.toml_writer import dumps
+
+PYLON = ROOT / "aircraft" / "pylon.toml"
+QUICK, LONG = 60, 600  # examples per family: the default run, and -m slow
+
+
+def fuzz(examples):
+    return settings(max_examples=examples, derandomize=True, deadline=None, database=None,
+                    suppress_health_check=list(HealthCheck))
+
+
+# ---- running the command line and the contract ------------------------------------------------------
+
+def run(argv, cwd):
+    """(exit status, stdout, stderr) of the command line run in ``cwd``."""
+    out, err = io.StringIO(), io.StringIO()
+    previous = os.getcwd()
+    os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main([str(a) for a in argv])
+    finally:
+        os.chdir(previous)
+    return code, out.getvalue(), err.getvalue()
+
+
+def holds_the_contract(argv, cwd, outputs, baseline, result):
+    """Exit 2 with one error line and no output; or 0 with ``result()`` equal to ``baseline``."""
+    code, out, err = run(argv, cwd)
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert not (Path(cwd) / "MUJOCO_LOG.TXT").exists()
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("tmflutter") and ": error: " in lines[0], err
+        assert out == ""
+        assert not [p for p in outputs if Path(p).exists()], "an output was written for a refused input"
+        event("refused")
+        return "refused"
+    assert code == 0, (code, err)
+    assert result(out) == baseline, f"a changed input gave another result: {argv}"
+    event("accepted, the same result")
+    return "same"
+
+
+def strict_json(text):
+    return json.loads(text, parse_constant=lambda c: (_ for _ in ()).throw(AssertionError(f"{c} in JSON")))
+
+
+@pytest.fixture(scope="module")
+def space(tmp_path_factory):
+    """The files the families mutate: G5 and its variants, the pylon model, a transfer matrix of G5
+    at two airspeeds, an aircraft model of the generic turboprop's 12 lowest modes."""
+    from tmflutter.identify import identify
+    from tmflutter.inputs.propeller import load_propeller
+    base = tmp_path_factory.mktemp("fuzz")
+    for source in (G5, VARIANTS, PYLON):
+        shutil.copy(source, base / source.name)
+    prop, s = load_propeller(G5)
+    s = replace(s, record_s=0.3, df_hz=0.5)
+    ops = [replace(prop.reference, airspeed_m_s=v) for v in (120.0, 142.0)]
+    write_transfer_matrix(base / "h.h5", identify(cases(prop, s, "rigid", "quasi-steady", ops)))
+    m, n = read_aircraft_model(AIRCRAFT_MODEL), 12
+    small = replace(m, frequency_hz=m.frequency_hz[:n], labels=m.labels[:n], rigid=m.rigid[:n],
+                    damping_ratio=m.damping_ratio[:n], Q_gen=m.Q_gen[:, :n, :n], hub_shapes=m.hub_shapes[:, :, :n],
+                    gyroscopic=m.gyroscopic[:n, :n])
+    write_aircraft_model(base / "aircraft.h5", small)
+    return base
+
+
+def _example_dir(space):
+    return Path(tempfile.mkdtemp(dir=space))
+
+
+# ---- TOML families ---------------------------------------------------------------------------------
+
+BAD_VALUES = st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, "text", True, [], [1.0, "x"],
+                              {"x": 1.0}, 10**400])
+
+
+def _paths(d, prefix=()):
+    """Every key path of a parsed TOML document: tables and leaves."""
+    for k, v in d.items():
+        yield prefix + (k,)
+        if isinstance(v, dict):
+            yield from _paths(v, prefix + (k,))
+
+
+@st.composite
+def toml_mutation(draw, source: Path):
+    """A mutated copy of a TOML file's text (and a label for the report)."""
+    text = source.read_text()
+    data = tomllib.loads(text)
+    kind = draw(st.sampled_from(["remove", "bad value", "retype", "unknown field", "truncate"]))
+    if kind == "truncate":
+        lines = text.splitlines(keepends=True)
+        return "".join(lines[:draw(st.integers(0, len(lines) - 1))])
+    path = draw(st.sampled_from(sorted(_paths(data))))
+    parent = data
+    for key in path[:-1]:
+        parent = parent[key]
+    key = path[-1]
+    if kind == "remove":
+        del parent[key]
+    elif kind == "bad value":
+        parent[key] = draw(BAD_VALUES)
+    elif kind == "retype":
+        value = parent[key]
+        if isinstance(value, bool) or isinstance(value, (dict, list)):
+            parent[key] = str(value)
+        elif isinstance(value, int):
+            parent[key] = float(value)
+        elif isinstance(value, float):
+            parent[key] = int(value) if value.is_integer() else str(value)
+        else:
+            parent[key] = [value]
+    else:
+        target = parent[key] if isinstance(parent[key], dict) else parent
+        target["misspeled_field"] = 1.0
+    return dumps(data)
+
+
+def _mjcf(folder):
+    return lambda out: (Path(folder) / "out.xml").read_text()
+
+
+class Baselines(dict):
+    """The unmodified inputs' results, by family (a short repr for hypothesis' report)."""
+
+    def __repr__(self):
+        return f"<baseline results of {len(self)} commands>"
+
+
+@pytest.fixture(scope="module")
+def baselines(space):
+    """The unmodified inputs' results."""
+    out = Baselines()
+    for blades in ("rigid", "elastic"):
+        code, _, err = run(["model", "g5.toml", "--blades", blades, "--collective-deg", "30", "--mjcf", "out.xml"], space)
+        assert code == 0, err
+        out[("propeller", blades)] = (space / "out.xml").read_text()
+    for variant in ("CLa_const_plus", "CL0_grad_minus", "sweep_plus", "CD0_const_plus"):
+        code, _, err = run(["model", "g5.toml", "--variant", variant, "--collective-deg", "30", "--mjcf", "out.xml"],
+                           space)
+        assert code == 0, err
+        out[("variant", variant)] = (space / "out.xml").read_text()
+    code, text, err = run(["pylon", "h.h5", "--model", "pylon.toml", "--at", "5", "5", "--json"], space)
+    assert code == 0, err
+    out["pylon"] = strict_json(text)
+    for name, argv in (("derivatives", ["derivatives", "h.h5", "--json"]),
+                       ("pylon at", ["pylon", "h.h5", "--at", "6", "6", "--op", "1", "--json"]),
+                       ("aircraft", ["aircraft", "h.h5", "--model", "aircraft.h5", "--speeds", "120:142:11", "--json"])):
+        code, text, err = run(argv, space)
+        assert code == 0, err
+        out[name] = strict_json(text)
+    (space / "out.xml").unlink()
+    return out
+
+
+def _propeller(space, baselines, mutation, blades):
+    folder = _example_dir(space)
+    (folder / "g5.toml").write_text(mutation)
+    argv = ["model", "g5.toml", "--blades", blades, "--collective-deg", "30", "--mjcf", "out.xml"]
+    holds_the_contract(argv, folder, [folder / "out.xml"], baselines[("propeller", blades)], _mjcf(folder))
+
+
+def _variants(space, baselines, mutation, variant):
+    folder = _example_dir(space)
+    shutil.copy(space / "g5.toml", folder / "g5.toml")
+    (folder / "variants.toml").write_text(mutation)
+    argv = ["model", "g5.toml", "--variant", variant, "--collective-deg", "30", "--mjcf", "out.xml"]
+    holds_the_contract(argv, folder, [folder / "out.xml"], baselines[("variant", variant)], _mjcf(folder))
+
+
+def _pylon(space, baselines, mutation):
+    folder = _example_dir(space)
+    (folder / "pylon.toml").write_text(mutation)
+    argv = ["pylon", space / "h.h5", "--model", "pylon.toml", "--at", "5", "5", "--json"]
+    holds_the_contract(argv, folder, [], baselines["pylon"], strict_json)
+
+
+VARIANT_NAMES = st.sampled_from(["CLa_const_plus", "CL0_grad_minus", "sweep_plus", "CD0_const_plus"])
+
+
+@fuzz(QUICK)
+@given(mutation=toml_mutation(G5), blades=st.sampled_from(["rigid", "elastic"]))
+def test_propeller_file(space, baselines, mutation, blades):
+    _propeller(space, baselines, mutation, blades)
+
+
+@fuzz(QUICK)
+@given(mutation=toml_mutation(VARIANTS), variant=VARIANT_NAMES)
+def test_variants_file(space, baselines, mutation, variant):
+    _variants(space, baselines, mutation, variant)
+
+
+@fuzz(QUICK)
+@given(mutation=toml_mutation(PYLON))
+def test_pylon_file(space, baselines, mutation):
+    _pylon(space, baselines, mutation)
+
+
+# ---- HDF5 families ---------------------------------------------------------------------------------
+
+def _members(path):
+    """(name, is_attribute) of every dataset and attribute of an HDF5 file (groups' attributes too)."""
+    out = []
+    with h5py.File(path, "r") as f:
+        out += [(f"@{k}", True) for k in f.attrs]
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out.append((name, False))
+            for k in obj.attrs:
+                out.append((f"{name}@{k}", True))
+        f.visititems(visit)
+    return sorted(out)
+
+
+BAD_ATTRIBUTES = st.sampled_from([math.nan, -1.0, 0.0, 1e300, "bogus", np.array([1, 1]), b"\xff\xfe", True])
+
+
+@st.composite
+def hdf5_mutation(draw, source: Path):
+    """A function that damages a copy of the HDF5 file ``source`` in one of the survey's ways."""
+    kind = draw(st.sampled_from(["remove", "bad attribute", "retype", "non-finite", "out of range", "group",
+                                 "truncate"]))
+    if kind == "truncate":
+        return Damage(kind, "", cut=draw(st.integers(0, source.stat().st_size - 1)))
+    members = _members(source)
+    attributes = [m for m, a in members if a]
+    datasets = [m for m, a in members if not a]
+    name = draw(st.sampled_from(attributes if kind == "bad attribute" else
+                                [m for m, _ in members] if kind == "remove" else datasets))
+    value = draw(BAD_ATTRIBUTES)
+    fraction = draw(st.floats(0.0, 1.0))
+    big = draw(st.sampled_from([1e300, -1e300]))  # beyond every field's range (a plausible value is not damage)
+    return Damage(kind, name, value, fraction, big)
+
+
+class Damage:
+    """One damage to an HDF5 file (its repr says which, for the report of a failing example)."""
+
+    def __init__(self, kind, name, value=None, fraction=0.0, big=0.0, cut=None):
+        self.kind, self.name, self.value, self.fraction, self.big, self.cut = kind, name, value, fraction, big, cut
+
+    def __repr__(self):
+        return f"Damage({self.kind!r}, {self.name!r}, value={self.value!r}, at={self.fraction:.3f}, big={self.big})"
+
+    def __call__(self, path):
+        kind, name, value, fraction, big = self.kind, self.name, self.value, self.fraction, self.big
+        if kind == "truncate":
+            path.write_bytes(path.read_bytes()[:self.cut])
+            return
+        with h5py.File(path, "a") as f:
+            if "@" in name:
+                where, attr = name.split("@")
+                obj = f[where] if where else f
+                if kind == "remove":
+                    del obj.attrs[attr]
+                else:
+                    obj.attrs[attr] = value
+                return
+            data = f[name][()]
+            del f[name]
+            if kind == "remove":
+                return
+            if kind == "group":
+                f.create_group(name)
+                return
+            array = np.array(data)
+            if kind == "retype":
+                if array.dtype.kind == "c":
+                    f[name] = array.real
+                elif array.dtype.kind in "fi":
+                    f[name] = array.astype("S8")
+                else:
+                    f[name] = np.arange(float(max(array.size, 1)))
+                return
+            if array.dtype.kind not in "fc" or array.size == 0:
+                f[name] = array
+                return
+            flat = array.reshape(-1)
+            k = min(int(fraction * flat.size), flat.size - 1)
+            flat[k] = np.nan if kind == "non-finite" else big
+            f[name] = flat.reshape(array.shape)
+
+
+def _hdf5(space, baselines, damage, source_name, argv, baseline_name):
+    folder = _example_dir(space)
+    for name in ("h.h5", "aircraft.h5"):
+        shutil.copy(space / name, folder / name)
+    damage(folder / source_name)
+    holds_the_contract(argv, folder, [], baselines[baseline_name], strict_json)
+
+
+TRANSFER_MATRIX_COMMANDS = {"derivatives": ["derivatives", "h.h5", "--json"],
+                            "pylon at": ["pylon", "h.h5", "--at", "6", "6", "--op", "1", "--json"]}
+AIRCRAFT_COMMAND = ["aircraft", "h.h5", "--model", "aircraft.h5", "--speeds", "120:142:11", "--json"]
+
+
+def _transfer_matrix(space, baselines, data):
+    damage = data.draw(hdf5_mutation(space / "h.h5"))
+    which = data.draw(st.sampled_from(sorted(TRANSFER_MATRIX_COMMANDS)))
+    _hdf5(space, baselines, damage, "h.h5", TRANSFER_MATRIX_COMMANDS[which], which)
+
+
+def _aircraft(space, baselines, data):
+    _hdf5(space, baselines, data.draw(hdf5_mutation(space / "aircraft.h5")), "aircraft.h5", AIRCRAFT_COMMAND,
+          "aircraft")
+
+
+@fuzz(QUICK)
+@given(data=st.data())
+def test_transfer_matrix_file(space, baselines, data):
+    _transfer_matrix(space, baselines, data)
+
+
+@fuzz(QUICK // 3)
+@given(data=st.data())
+def test_aircraft_model_file(space, baselines, data):
+    _aircraft(space, baselines, data)
+
+
+# ---- options ----------------------------------------------------------------------------------------
+
+NUMBERS = ["nan", "inf", "-inf", "-1", "0", "1e300", "1e-300", "9" * 5000, "", "abc", "1,2", "5", "142", "0.5"]
+PATHS = ["missing.h5", ".", "/dev/null", "fifo", "h.h5", "g5.toml", "x" * 300 + ".png", "sub/", "out.png"]
+
+
+def _options():
+    """(argv, output paths) of one odd command line."""
+    number, path = st.sampled_from(NUMBERS), st.sampled_from(PATHS)
+    derivatives = st.tuples(st.just(["derivatives", "h.h5"]), st.lists(st.one_of(
+        st.tuples(st.just("--band"), number), st.tuples(st.just("--op"), number), st.just(("--json",)),
+        st.tuples(st.just("--plot"), path)), max_size=3))
+    pylon = st.tuples(st.just(["pylon", "h.h5"]), st.lists(st.one_of(
+        st.tuples(st.just("--at"), number, number), st.tuples(st.just("--op"), number), st.just(("--json",)),
+        st.tuples(st.just("--model"), path), st.tuples(st.just("--reference"), path),
+        st.tuples(st.just("--overlay"), path)), max_size=3))
+    aircraft = st.tuples(st.just(["aircraft", "h.h5", "--model", "aircraft.h5"]), st.lists(st.one_of(
+        st.tuples(st.just("--speeds"), st.sampled_from(["120:142:11", "0:1e9:1", "142:120:1", "nan:1:1", "1:2"])),
+        st.just(("--json",)), st.just(("--no-propeller",)), st.tuples(st.just("--plot"), path)), max_size=3))
+    model = st.tuples(st.just(["model", "g5.toml"]), st.lists(st.one_of(
+        st.tuples(st.just("--collective-deg"), number), st.tuples(st.just("--variant"), st.sampled_from(
+            ["nominal", "nope", "", "GJ_plus"])), st.tuples(st.just("--blades"), st.sampled_from(["rigid", "soft"])),
+        st.tuples(st.just("--mjcf"), path), st.tuples(st.just("--rpm"), number)), max_size=4))
+    # commands that would run for minutes: each gets one option that must be refused before any work
+    long = st.tuples(st.sampled_from([["identify", "g5.toml", "-o", "out.h5"], ["modes", "g5.toml"],
+                                      ["timedomain", "g5.toml", "--f-pitch", "5", "--f-yaw", "5"],
+                                      ["sensitivity", "--study", "quick", "-o", "study"]]),
+                     st.lists(st.sampled_from([("--jobs", "99"), ("--rpm", "1e-300"), ("--density", "0"),
+                                               ("--airspeed", "1e-4"), ("--timestep", "1"), ("--jobs", "0"),
+                                               ("--n-modes", "1000000"), ("--airspeed", "100", "100")]),
+                              min_size=1, max_size=2))
+    return st.one_of(derivatives, pylon, aircraft, model, long)
+
+
+def _odd_options(space, argv_parts):
+    head, options = argv_parts
+    folder = _example_dir(space)
+    for name in ("h.h5", "aircraft.h5", "g5.toml", "variants.toml"):
+        shutil.copy(space / name, folder / name)
+    os.mkfifo(folder / "fifo")
+    argv = list(head) + [x for option in options for x in option]
+    before = sorted(p.name for p in folder.iterdir())
+    with pytest.MonkeyPatch.context() as mp:
+        import tmflutter.cli
+        import tmflutter.identify
+
+        def would_run(*args, **kwargs):
+            raise AssertionError(f"a long command was accepted with a bad option: {argv}")
+        for module, name in ((tmflutter.identify, "identify"), (tmflutter.identify, "trim_windmilling")):
+            mp.setattr(module, name, would_run)
+        import tmflutter.model.blade_modes
+        import tmflutter.study.run
+        import tmflutter.validation.timedomain
+        mp.setattr(tmflutter.model.blade_modes, "blade_modes", would_run)
+        mp.setattr(tmflutter.study.run, "run_study", would_run)
+        mp.setattr(tmflutter.validation.timedomain, "time_domain_modes", would_run)
+        code, out, err = run(argv, folder)
+    assert "Traceback" not in err and "internal error" not in err, (argv, err)
+    assert code in (0, 1, 2), (argv, code, err)
+    event(f"exit {code}")
+    after = sorted(p.name for p in folder.iterdir())
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("tmflutter") and ": error: " in lines[0], (argv, err)
+        assert out == "" and after == before, (argv, after)
+    elif "--json" in argv:
+        strict_json(out)
+
+
+@fuzz(QUICK)
+@given(argv=_options())
+def test_command_line_options(space, argv):
+    _odd_options(space, argv)
+
+
+# ---- the long runs ----------------------------------------------------------------------------------
+
+@pytest.mark.slow
+@fuzz(LONG)
+@given(mutation=toml_mutation(G5), blades=st.sampled_from(["rigid", "elastic"]))
+def test_propeller_file_long(space, baselines, mutation, blades):
+    _propeller(space, baselines, mutation, blades)
+
+
+@pytest.mark.slow
+@fuzz(LONG)
+@given(mutation=toml_mutation(VARIANTS), variant=VARIANT_NAMES)
+def test_variants_file_long(space, baselines, mutation, variant):
+    _variants(space, baselines, mutation, variant)
+
+
+@pytest.mark.slow
+@fuzz(LONG)
+@given(mutation=toml_mutation(PYLON))
+def test_pylon_file_long(space, baselines, mutation):
+    _pylon(space, baselines, mutation)
+
+
+@pytest.mark.slow
+@fuzz(LONG)
+@given(data=st.data())
+def test_transfer_matrix_file_long(space, baselines, data):
+    _transfer_matrix(space, baselines, data)
+
+
+@pytest.mark.slow
+@fuzz(LONG // 4)
+@given(data=st.data())
+def test_aircraft_model_file_long(space, baselines, data):
+    _aircraft(space, baselines, data)
+
+
+@pytest.mark.slow
+@fuzz(LONG)
+@given(argv=_options())
+def test_command_line_options_long(space, argv):
+    _odd_options(space, argv)
