@@ -26,17 +26,35 @@ from .fem import StickModel
 STIFF = 1e12  # links and mount translations that are rigid in all but name [N m², N/m]
 
 
+# Beyond any aircraft: positions and lengths [m], masses [kg], stiffnesses [N, N m²], frequencies [Hz].
+LIMIT = 1e15
+
+
 def _vec(t: TomlTable, key: str) -> np.ndarray:
-    value = t.raw(key)
-    if not (isinstance(value, list) and len(value) == 3 and all(isinstance(v, (int, float)) for v in value)):
-        raise InputError(f"field '{key}' in {t.where} must be a list of three numbers")
+    value = t.numbers(key)
+    if len(value) != 3 or max(abs(v) for v in value) > 1e4:
+        raise InputError(f"field '{key}' in {t.where} must be a list of three coordinates within ±1e4 m")
     return np.array(value, dtype=float)
 
 
 def _positive(t: TomlTable, key: str) -> float:
     v = t.number(key)
-    if v <= 0:
-        raise InputError(f"field '{key}' in {t.where} must be positive")
+    if not 0 < v <= LIMIT:
+        raise InputError(f"field '{key}' in {t.where} must be positive (and at most {LIMIT:g}), got {v:g}")
+    return v
+
+
+def _count(t: TomlTable, key: str, lo: int, hi: int) -> int:
+    v = t.integer(key)
+    if not lo <= v <= hi:
+        raise InputError(f"field '{key}' in {t.where} must be an integer from {lo} to {hi}, got {v}")
+    return v
+
+
+def _bounded(t: TomlTable, key: str, lo: float, hi: float) -> float:
+    v = t.number(key)
+    if not lo <= v <= hi:
+        raise InputError(f"field '{key}' in {t.where} must lie in [{lo:g}, {hi:g}], got {v:g}")
     return v
 
 
@@ -86,7 +104,7 @@ class _AircraftTable:
     @classmethod
     def from_table(cls, a: TomlTable) -> "_AircraftTable":
         out = cls(a.string("name"), a.integer("n_modes"), a.number("mach"), _positive(a, "reference_chord_m"),
-                  np.array(a.raw("reduced_frequencies"), dtype=float), a.number("modal_damping_ratio"))
+                  np.array(a.numbers("reduced_frequencies"), dtype=float), _bounded(a, "modal_damping_ratio", 0.0, 0.99))
         a.finish()
         k_red = out.k_red
         if not (0.0 <= out.mach < 0.9):
@@ -139,9 +157,9 @@ class _Fuselage:
 
 
 def _add_fuselage(b: _Builder, f: TomlTable) -> _Fuselage:
-    xs, ms = np.array(f.raw("x_m"), float), np.array(f.raw("mass_kg"), float)
-    EA, GJ, EIl, EIv = (f.number("EA_N"), f.number("GJ_N_m2"), f.number("EI_lateral_N_m2"),
-                        f.number("EI_vertical_N_m2"))
+    xs, ms = np.array(f.numbers("x_m"), float), np.array(f.numbers("mass_kg"), float)
+    EA, GJ, EIl, EIv = (_positive(f, "EA_N"), _positive(f, "GJ_N_m2"), _positive(f, "EI_lateral_N_m2"),
+                        _positive(f, "EI_vertical_N_m2"))
     f.finish()
     if len(xs) != len(ms) or len(xs) < 3:
         raise InputError("fuselage x_m and mass_kg must be lists of the same length (≥ 3)")
@@ -158,13 +176,13 @@ def _add_wings(b: _Builder, w: TomlTable, fuselage: _Fuselage) -> dict:
     node indices and names of each side ("R", "L")."""
     root_le, tip_le = _vec(w, "root_le_m"), _vec(w, "tip_le_m")
     c_root, c_tip = _positive(w, "root_chord_m"), _positive(w, "tip_chord_m")
-    ea, cg = w.number("elastic_axis_over_chord"), w.number("cg_over_chord")
-    n_st = w.integer("n_stations")
+    ea, cg = _bounded(w, "elastic_axis_over_chord", 0.0, 1.0), _bounded(w, "cg_over_chord", 0.0, 1.0)
+    n_st = _count(w, "n_stations", 2, 200)
     m_root, m_tip = _positive(w, "mass_root_kg_m"), _positive(w, "mass_tip_kg_m")
     j_ratio = _positive(w, "torsion_inertia_over_chord2")
     props = {k: (_positive(w, f"{k}_root_N_m2"), _positive(w, f"{k}_tip_N_m2")) for k in ("EI_bending", "EI_inplane", "GJ")}
     wing_EA = _positive(w, "EA_N")
-    n_ps, n_pc = w.integer("panels_span"), w.integer("panels_chord")
+    n_ps, n_pc = _count(w, "panels_span", 1, 500), _count(w, "panels_chord", 1, 100)
     w.finish()
     wing_nodes = {}
     for side, tag in ((1.0, "R"), (-1.0, "L")):
@@ -196,10 +214,10 @@ def _add_tail(b: _Builder, t: TomlTable, vertical: bool, fuselage: _Fuselage) ->
     """A horizontal tail (both sides) or the vertical tail, on an axis at 40 % of the chord."""
     root_le, tip_le = _vec(t, "root_le_m"), _vec(t, "tip_le_m")
     c_root, c_tip = _positive(t, "root_chord_m"), _positive(t, "tip_chord_m")
-    n_st = t.integer("n_stations")
+    n_st = _count(t, "n_stations", 2, 200)
     m_len = _positive(t, "mass_kg_m")
     EIb, EIi, GJ = _positive(t, "EI_bending_N_m2"), _positive(t, "EI_inplane_N_m2"), _positive(t, "GJ_N_m2")
-    n_ps, n_pc = t.integer("panels_span"), t.integer("panels_chord")
+    n_ps, n_pc = _count(t, "panels_span", 1, 500), _count(t, "panels_chord", 1, 100)
     t.finish()
     sides = ((1.0, ""),) if vertical else ((1.0, "R"), (-1.0, "L"))
     for side, tag in sides:
@@ -225,9 +243,9 @@ def _add_engines(b: _Builder, e: TomlTable, rotor: dict, wing_nodes: dict) -> No
     """An engine on each wing: a nacelle on pitch and yaw mount springs about a pivot behind the
     hub, the rotor's rigid-body inertia at the hub.  The mount frequencies refer to the inertia of
     nacelle and rotor about the pivot."""
-    y_e, hub_x, hub_z = _positive(e, "y_m"), e.number("hub_x_m"), e.number("hub_z_m")
+    y_e, hub_x, hub_z = _positive(e, "y_m"), _bounded(e, "hub_x_m", -1e4, 1e4), _bounded(e, "hub_z_m", -1e4, 1e4)
     a_p = _positive(e, "pivot_distance_m")
-    m_n, d_n = _positive(e, "nacelle_mass_kg"), e.number("nacelle_cg_behind_pivot_m")
+    m_n, d_n = _positive(e, "nacelle_mass_kg"), _bounded(e, "nacelle_cg_behind_pivot_m", -1e3, 1e3)
     I_n, I_nr = _positive(e, "nacelle_pitch_inertia_kg_m2"), _positive(e, "nacelle_roll_inertia_kg_m2")
     f_pitch, f_yaw = _positive(e, "mount_pitch_frequency_hz"), _positive(e, "mount_yaw_frequency_hz")
     e.finish()
