@@ -243,6 +243,9 @@ def _members(path):
     return sorted(out)
 
 
+# Attributes whose value is free text (a name, provenance): another text is not damage.
+FREE_TEXT = {"@propeller", "@variant", "@created_utc", "@inputs_sha256", "@software_version", "@name",
+             "@parameters_toml"}
 BAD_ATTRIBUTES = st.sampled_from([math.nan, -1.0, 0.0, 1e300, "bogus", np.array([1, 1]), b"\xff\xfe", True])
 
 
@@ -259,6 +262,8 @@ def hdf5_mutation(draw, source: Path):
     name = draw(st.sampled_from(attributes if kind == "bad attribute" else
                                 [m for m, _ in members] if kind == "remove" else datasets))
     value = draw(BAD_ATTRIBUTES)
+    if name in FREE_TEXT and isinstance(value, str):
+        value = math.nan  # any name is a valid name: a damaged name is a name of another type
     fraction = draw(st.floats(0.0, 1.0))
     big = draw(st.sampled_from([1e300, -1e300]))  # beyond every field's range (a plausible value is not damage)
     return Damage(kind, name, value, fraction, big)

@@ -169,8 +169,12 @@ def remove_partial_files(folder: str | Path) -> int:
 
 
 def write_json(path: str | Path, data) -> None:
-    """Write a JSON file atomically."""
-    write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
+    """Write a JSON file atomically (strict JSON: a non-finite number is refused, not written as NaN)."""
+    try:
+        text = json.dumps(data, indent=1, sort_keys=True, allow_nan=False)
+    except ValueError:
+        raise InputError(f"will not write {path}: the data hold a non-finite number") from None
+    write_text(path, text + "\n")
 
 
 def file_sha256(path: str | Path) -> str:
