@@ -25,14 +25,27 @@ def _err(*lines: str) -> None:
         print(line, file=sys.stderr)
 
 
-def _print_json(out) -> None:
-    """One JSON object on stdout; never NaN or Infinity (the results give None where a number does
-    not exist — anything else non-finite is refused)."""
+def _json_text(out) -> str:
+    """One JSON object; never NaN or Infinity (the results give None where a number does not exist —
+    anything else non-finite is refused)."""
     try:
-        text = json.dumps(out, allow_nan=False)
+        return json.dumps(out, allow_nan=False)
     except ValueError:
         raise InputError("the result holds a non-finite number: refusing to print it as JSON") from None
-    print(text)
+
+
+def _print_json(out) -> None:
+    print(_json_text(out))
+
+
+def _finish(args, out, plot=None) -> None:
+    """The outputs of a command, all or nothing: the JSON text checked first, then the plot file,
+    then the JSON on stdout."""
+    text = _json_text(out) if args.json else None
+    if plot is not None:
+        _save_plot(plot(), args.plot)
+    if text is not None:
+        print(text)
 
 
 # Arguments that name input files (with the kind of shipped model a bare name stands for): an output
@@ -134,19 +147,15 @@ def cmd_derivatives(args) -> int:
     if args.band is not None and args.band > f_max:
         raise InputError(f"--band {args.band:g} Hz exceeds the highest identified frequency {f_max:g} Hz")
     d = tm.derivatives(args.band)
-    if args.plot:
-        op = args.op or 0
-        if not 0 <= op < tm.n_operating_points:
-            raise InputError(f"--op {op} is out of range: the file holds {tm.n_operating_points} operating points")
-        _save_plot(tm.plot(op=op), args.plot)
-    if args.json:
-        out = d.to_dict()
-        out.update({"propeller": tm.propeller, "variant": tm.variant, "blades": tm.blades,
-                    "aero_model": tm.aero_model,
-                    "checks": {"linearity_error": tm.linearity_error.tolist(),
-                               "isotropy_error": tm.isotropy_error.tolist()}})
-        _print_json(out)
-    else:
+    op = args.op or 0
+    if args.plot and not 0 <= op < tm.n_operating_points:
+        raise InputError(f"--op {op} is out of range: the file holds {tm.n_operating_points} operating points")
+    out = d.to_dict()
+    out.update({"propeller": tm.propeller, "variant": tm.variant, "blades": tm.blades, "aero_model": tm.aero_model,
+                "checks": {"linearity_error": tm.linearity_error.tolist(),
+                           "isotropy_error": tm.isotropy_error.tolist()}})
+    _finish(args, out, (lambda: tm.plot(op=op)) if args.plot else None)
+    if not args.json:
         _err(f"{tm.label}, fit band 0–{d.band_hz:g} Hz")
         _err(d.table())
     return 0
@@ -188,14 +197,13 @@ def cmd_modes(args) -> int:
     omega = case.operating_point.rotor_speed_rad_s
     still = blade_modes(prop, settings, 0.0, collective, args.n_modes)
     turning = blade_modes(prop, settings, omega, collective, args.n_modes)
+    diagram = None
     if args.plot:
         top = max(args.max_rpm or 1.5 * rad_s_to_rpm(omega), 1.0)
         diagram = campbell(prop, settings, rpm_to_rad_s(np.linspace(0.0, top, 25)), collective, args.n_modes,
                            operating_rotor_speed_rad_s=omega, progress=not args.quiet)
-        _save_plot(diagram.plot(), args.plot)
-    if args.json:
-        print(modes_json(still, turning, rad_s_to_rpm(omega)))
-    else:
+    _finish(args, json.loads(modes_json(still, turning, rad_s_to_rpm(omega))), diagram.plot if diagram else None)
+    if not args.json:
         _err(f"{prop.name}/{prop.variant}: blade modes in vacuum, collective {collective / DEG_TO_RAD:.3f} deg")
         _err(f"{'mode':6s} {'0 rpm':>10s} {f'{rad_s_to_rpm(omega):.0f} rpm':>10s} {'damping':>9s}")
         by_label = {m.label: m for m in turning}
@@ -253,18 +261,15 @@ def cmd_pylon(args) -> int:
         else:
             out["d_omega_stab"] = None
             warnings.append(f"no Δω_stab: a vertex lies outside the map's range ({args.reference} or {args.file})")
-    if args.plot:
-        overlays = []
-        for path in args.overlay or ():
-            other = read_transfer_matrix(path)
-            _check_op(args.op, other, path)
-            overlays.append(stability_map(other, model, args.op))
-        _save_plot(smap.plot(overlay=overlays), args.plot)
+    overlays = []
+    for path in (args.overlay or ()) if args.plot else ():
+        other = read_transfer_matrix(path)
+        _check_op(args.op, other, path)
+        overlays.append(stability_map(other, model, args.op))
     for warning in warnings:
         _err(f"tmflutter: warning: {warning}")
-    if args.json:
-        _print_json(out)
-    else:
+    _finish(args, out, (lambda: smap.plot(overlay=overlays)) if args.plot else None)
+    if not args.json:
         if math.isfinite(smap.f_stab_hz):
             _err(f"{smap.label}: ω_stab = {smap.omega_stab_rad_s:.4f} rad/s (f_stab = {smap.f_stab_hz:.4f} Hz), "
                  f"critical mode: {smap.critical_whirl} whirl at {smap.critical_frequency_hz:.3f} Hz")
@@ -332,10 +337,9 @@ def cmd_aircraft(args) -> int:
     if clamped:
         _err(f"tmflutter: warning: {clamped} evaluations above the highest tabulated reduced frequency "
              f"{model.k_red[-1]:g} held its value (the highest modes at the lowest speeds)")
-    if args.plot:
-        _save_plot(result.plot(), args.plot)
+    _finish(args, result.to_dict(), result.plot if args.plot else None)
     if args.json:
-        _print_json(result.to_dict())
+        pass
     elif math.isfinite(result.V_F_m_s):
         whirl = ", ".join(f"{hub} {w or 'still'}" for hub, w in zip(model.hub_names, result.critical_whirl))
         _err(f"{model.name} with {result.propeller or 'no propellers'}: V_F = {result.V_F_m_s:.2f} m/s, "
@@ -443,11 +447,8 @@ def cmd_timedomain(args) -> int:
                "tm_frequency_hz": sweep.tm_frequency_hz.tolist(),
                "omega_stab_tm_rad_s": finite_or_none(sweep.omega_stab_tm_rad_s),
                "omega_stab_time_domain_rad_s": finite_or_none(sweep.omega_stab_time_domain_rad_s)}
-        if args.plot:
-            _save_plot(sweep.plot(), args.plot)
-        if args.json:
-            _print_json(out)
-        else:
+        _finish(args, out, sweep.plot if args.plot else None)
+        if not args.json:
             _err(f"{sweep.label}: least damping ratio on the diagonal")
             _err(f"{'f [Hz]':>8s} {'time domain':>12s} {'TM':>10s}")
             for f, a, b in zip(sweep.f_hz, sweep.time_domain.min(axis=1), sweep.tm.min(axis=1)):
@@ -459,11 +460,8 @@ def cmd_timedomain(args) -> int:
     prediction = pylon_modes(tm, pylon, np.array([args.f_pitch]), np.array([args.f_yaw]), 0).to_dict((0,))
     out = modes.to_dict()
     out["tm_prediction"] = prediction
-    if args.plot:
-        _save_plot(modes.plot(), args.plot)
-    if args.json:
-        _print_json(out)
-    else:
+    _finish(args, out, modes.plot if args.plot else None)
+    if not args.json:
         _err(f"{modes.transient.label} on the pylon at f_pitch = {args.f_pitch:g} Hz, f_yaw = {args.f_yaw:g} Hz "
              f"(fit residual {modes.fit.residual:.1e})")
         _err(f"  {'mode':16s} {'time domain':>22s} {'TM (pylon --at)':>24s}")
