@@ -17,9 +17,10 @@ RTOL = 1e-12
 # is reproducible to ~1e-11 of its largest entry, not to the bit (measured 5e-12 in a clean-clone CI
 # run against a fresh process's 0; rigid blades: bit-identical).
 RTOL_ELASTIC = 1e-10
-# The isotropy self-check is itself a rounding-level quantity (a 1e-9 relative difference of two equal
-# derivatives); with elastic blades it varies by 7e-11 between process states (measured in CI).
-ISOTROPY_ATOL = 1e-9
+# The self-checks are differences of nearly equal quantities (the isotropy error a 1e-9 relative
+# difference of two equal derivatives, the linearity error one of H at two amplitudes): with elastic
+# blades they vary by up to 7e-11 and 2.4e-12 between process states (measured in clean-clone CI runs).
+CHECK_ATOL = 1e-9
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 
@@ -61,7 +62,7 @@ def test_identification_file_equals_the_reference(blades, fixture, request, tmp_
         if blades == "rigid":
             _assert_same(new[key], old[key], key)
         else:
-            _assert_same(new[key], old[key], key, RTOL_ELASTIC, ISOTROPY_ATOL if "isotropy" in key else 0.0)
+            _assert_same(new[key], old[key], key, RTOL_ELASTIC, CHECK_ATOL if key.startswith("checks/") else 0.0)
 
 
 def test_quick_study_csv_equals_the_reference(quick_study_dir):
