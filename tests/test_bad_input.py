@@ -156,7 +156,7 @@ def test_the_aircraft_with_a_bad_density_or_chord_is_refused(tmp_path, two_speed
     _attr(model, "reference_chord_m", 0.0)
     write_transfer_matrix(h, two_speeds)
     refused(capsys, ["aircraft", h, "--model", model, "--speeds", "120:142:11", "--json"],
-            "reference_chord_m must be a number in (0, 100] m")
+            "reference_chord_m must be a number in [0.001, 100] m")
 
 
 # ---- example 4: radial tables and magnitudes ------------------------------------------------------
@@ -164,7 +164,7 @@ def test_the_aircraft_with_a_bad_density_or_chord_is_refused(tmp_path, two_speed
 @pytest.mark.parametrize("element, message", [
     ("true", "must be a list of numbers, got an element True"),
     ('"1e4"', "must be a list of numbers, got an element '1e4'"),
-    ("1e300", "EI_oop_N_m2 must lie in [1e-06, 1e+10] N m^2"),
+    ("1e300", "EI_oop_N_m2 must lie in [1e-06, 1e+11] N m^2"),
 ])
 def test_radial_tables_hold_numbers_within_range(workdir, capsys, element, message):
     """G5's out-of-plane stiffness table with every value replaced by ``element``."""
@@ -300,3 +300,124 @@ def test_json_never_holds_nan(capsys):
         _print_json({"x": float("nan")})
     _print_json({"x": None, "y": 1.5})
     assert json.loads(capsys.readouterr().out) == {"x": None, "y": 1.5}
+
+
+# ---- found by the review of the change ------------------------------------------------------------
+
+def test_a_file_read_without_being_named_is_no_output_either(workdir, capsys):
+    """The variants file beside the propeller is read by every command, and the shipped models are
+    package data: neither may be an output."""
+    refused(capsys, ["model", "g5.toml", "--collective-deg", "30", "--mjcf", "variants.toml"], "it is an input",
+            workdir)
+    from tmflutter.io.shipped import locate
+    shipped = locate("pylon", "pylon")
+    before = shipped.read_bytes()
+    refused(capsys, ["model", "g5.toml", "--collective-deg", "30", "--mjcf", shipped], "it is an input")
+    assert shipped.read_bytes() == before
+
+
+def test_devices_fifos_and_empty_names_are_no_input_files(workdir, capsys):
+    refused(capsys, ["model", "/dev/zero", "--collective-deg", "30", "--mjcf", "m.xml"], "not a regular file", workdir)
+    os.mkfifo(workdir / "fifo.toml")
+    refused(capsys, ["model", "g5.toml", "--variants", "fifo.toml", "--collective-deg", "30", "--mjcf", "m.xml"],
+            "not a regular file")
+    refused(capsys, ["derivatives", ""], "no file name given")
+
+
+def test_a_read_only_output_is_not_replaced(workdir, capsys):
+    locked = workdir / "m.xml"
+    locked.write_text("keep")
+    locked.chmod(0o444)
+    if os.access(locked, os.W_OK):
+        pytest.skip("running as a user who may write read-only files")
+    refused(capsys, ["model", "g5.toml", "--collective-deg", "30", "--mjcf", locked], "it is read-only")
+
+
+def test_a_file_that_failed_its_self_checks_is_for_inspection_only(tmp_path, two_speeds, capsys):
+    """A zero H (e.g. from a pulse below the rounding of the loads) shows in `derivatives` with exit 1
+    and is refused by the analyses, as is a stored failed linearity check."""
+    h = tmp_path / "h.h5"
+    write_transfer_matrix(h, replace(two_speeds, H=np.zeros_like(two_speeds.H)))
+    assert main(["derivatives", str(h), "--json"]) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["derivatives"]["Cz_theta"] == [0.0, 0.0]
+    assert "failed its self-checks: the aerodynamic response is 0 of the inertial one" in captured.err
+    refused(capsys, ["pylon", h, "--op", "1"], "failed its self-checks")
+    refused(capsys, ["aircraft", h, "--speeds", "120:142:11"], "not for the aircraft")
+    write_transfer_matrix(h, replace(two_speeds, linearity_error=np.array([0.5, 0.0])))
+    refused(capsys, ["pylon", h], "linearity 50.00 % > 1 %")
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda f: f["hub_shapes"].__setitem__(..., 0.0), "hub hubR does not move in any elastic mode"),
+    (lambda f: f["rigid"].__setitem__(..., True), "has no elastic mode"),
+    (lambda f: f["frequency_hz"].__setitem__(7, 0.0), "rigid must mark exactly the modes below 0.05 Hz"),
+    (lambda f: f["damping_ratio"].__setitem__(..., 0.99), "damping_ratio must be 50 numbers in [0, 0.3]"),
+])
+def test_degenerate_aircraft_models_are_refused(tmp_path, two_speeds, capsys, change, message):
+    h, model = tmp_path / "h.h5", tmp_path / "model.h5"
+    write_transfer_matrix(h, two_speeds)
+    shutil.copy(AIRCRAFT_MODEL, model)
+    with h5py.File(model, "a") as f:
+        change(f)
+    refused(capsys, ["aircraft", h, "--model", model, "--speeds", "120:142:11"], message)
+
+
+def test_duplicate_hub_names_are_refused(tmp_path, two_speeds, capsys):
+    h, model = tmp_path / "h.h5", tmp_path / "model.h5"
+    write_transfer_matrix(h, two_speeds)
+    shutil.copy(AIRCRAFT_MODEL, model)
+    with h5py.File(model, "a") as f:
+        del f["hub_names"]
+        f["hub_names"] = np.array(["hub", "hub"], dtype=h5py.string_dtype())
+    refused(capsys, ["aircraft", h, "--model", model, "--speeds", "120:142:11"], "each once")
+
+
+def test_settings_hold_no_nan(h5_file, capsys):
+    with h5py.File(h5_file, "a") as f:
+        f.attrs["settings_json"] = f.attrs["settings_json"].replace('"record_s": 1.0', '"record_s": NaN')
+    refused(capsys, ["derivatives", h5_file], "settings hold a non-finite number")
+
+
+@pytest.mark.parametrize("section, old, new, message", [
+    ("fuselage", "x_m = [-9.0, -7.0,", "x_m = [-9.0, -9.0,", "fuselage x_m must increase strictly"),
+    ("horizontal_tail", "tip_le_m = [", "tip_le_m = [13.2, 0.0, 1.0] #", "tip_le_m must lie outboard of root_le_m"),
+    ("horizontal_tail", "tip_le_m = [", "tip_le_m = [0, 0, 0] #", "tip_le_m must lie outboard of root_le_m"),
+    ("horizontal_tail", "mass_kg_m = ", "mass_kg_m = 1e15 #", "mass_kg_m' in [horizontal_tail]"),
+    ("engine", "y_m = ", "y_m = 40.0 #", "engine y_m (40 m) must lie on the wing"),
+    ("engine", "mount_pitch_frequency_hz = ", "mount_pitch_frequency_hz = 1e-300 #", "must lie in [0.1, 200] Hz"),
+])
+def test_aircraft_parameter_files_describe_an_aircraft(tmp_path, monkeypatch, capsys, section, old, new, message):
+    from support import AIRCRAFT_PARAMETERS
+    monkeypatch.chdir(tmp_path)
+    text = AIRCRAFT_PARAMETERS.read_text()
+    start = text.index(f"[{section}]")
+    at = text.index(old, start)
+    (tmp_path / "a.toml").write_text(text[:at] + new + text[at + len(old):])
+    refused(capsys, ["build-aircraft", "a.toml", "-o", "a.h5"], message, tmp_path)
+
+
+def test_a_variant_that_breaks_the_blade_is_named(workdir, capsys):
+    variants = workdir / "variants.toml"
+    variants.write_text(variants.read_text().replace("value = 7.2483", "value = 1e300"))
+    refused(capsys, ["model", "g5.toml", "--variant", "CLa_const_plus", "--collective-deg", "30", "--mjcf", "m.xml"],
+            "variant CLa_const_plus: airfoil lift slope CLa exceeds 4π", workdir)
+
+
+def test_small_and_large_rotors_are_within_range(workdir):
+    """A 65 mm drone propeller and a 100 m rotor load (the ranges are physical, not G5's)."""
+    import tomllib
+
+    from tmflutter.inputs.propeller import Propeller
+    data = tomllib.loads((workdir / "g5.toml").read_text())
+    rigid_blade = {k: v for k, v in data["blade"].items() if k != "elastic"}
+    small = {**data, "propeller": {**data["propeller"], "radius_m": 0.0325}}
+    small["blade"] = {**rigid_blade, "root_radius_m": 0.006, "chord_m": {"root": 0.006, "tip": 0.004},
+                      "mass_per_length_kg_m": {"root": 0.02, "tip": 0.01}}
+    small["hub"] = {"mass_kg": 0.002, "polar_inertia_kg_m2": 1e-7, "diametral_inertia_kg_m2": 1e-7}
+    assert Propeller.from_dict(small, "small.toml").radius_m == 0.0325
+    large = {**data, "propeller": {**data["propeller"], "radius_m": 50.0}}
+    large["blade"] = {**rigid_blade, "root_radius_m": 2.0, "chord_m": {"root": 4.0, "tip": 1.0},
+                      "mass_per_length_kg_m": {"root": 800.0, "tip": 50.0}}
+    large["hub"] = {"mass_kg": 5e4, "polar_inertia_kg_m2": 5e4, "diametral_inertia_kg_m2": 5e4}
+    assert Propeller.from_dict(large, "large.toml").radius_m == 50.0

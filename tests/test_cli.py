@@ -46,7 +46,7 @@ BAD_TOML = [
     ("radius_m = 1.5\n", "", "missing field 'radius_m'"),
     ("chord_m = {", "chrod_m = {", "missing field 'chord_m' in [blade] of g5.toml (found 'chrod_m': misspelled?)"),
     ("sweep_m = 0.0", "swep_m = 0.0", "unknown field 'swep_m' in [blade] of g5.toml (did you mean 'sweep_m'?)"),
-    ("chord_m = { root = 0.22", "chord_m = { root = -0.22", "chord_m must be positive"),
+    ("chord_m = { root = 0.22", "chord_m = { root = -0.22", "chord_m must be at least 0.001 m"),
     ("chord_m = { root = 0.22", "chord_m = { root = nan", "must be finite"),
     ("radius_m = 1.5", "radius_m = 0.25", "must exceed the blade root_radius_m"),
     ("n_blades = 5", "n_blades = 0", "n_blades must be an integer from 2 to 12"),

@@ -18,9 +18,11 @@ import numpy as np
 from .errors import InputError
 
 HUB_FROM_MODEL = np.diag([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
-# Generalized forces per unit q∞, hub shapes and gyroscopic terms of mass-normalized modes: far below
-# this in any aircraft (the flutter equation's products must stay finite).
-ENTRY_LIMIT = 1e12
+# Generalized forces per unit q∞ [m² per (unit modal coordinate)²], hub shapes and gyroscopic terms
+# of mass-normalized modes scale as area/mass, 1/√mass, h/mass: a kilogram model aircraft stays far
+# below these (the generic turboprop: 1.7, 0.05, 3.8).
+Q_GEN_LIMIT, HUB_SHAPE_LIMIT, GYROSCOPIC_LIMIT = 1e6, 1e3, 1e9
+RIGID_BODY_HZ = 0.05  # the builder's threshold between rigid-body and elastic modes
 
 
 def _is_real(value) -> bool:
@@ -103,41 +105,49 @@ class AircraftModel:
 
     def __post_init__(self):
         """Every field against the rules the builder writes it by (whether built or read)."""
-        if not isinstance(self.name, str):
-            raise InputError(f"name must be text, got {self.name!r}")
+        if not (isinstance(self.name, str) and self.name.isprintable() and 0 < len(self.name) <= 200):
+            raise InputError(f"name must be one line of text, got {self.name!r}"[:120])
         f = _real_array(self.frequency_hz, "frequency_hz", 1)
         n = len(f)
         if n < 1 or np.any(f < 0.0) or np.any(f > 1e5):
             raise InputError("frequency_hz must hold one or more frequencies in [0, 1e5] Hz")
-        if len(self.labels) != n or not all(isinstance(x, str) for x in self.labels):
-            raise InputError(f"labels must be {n} texts, one per mode")
+        if len(self.labels) != n or not all(isinstance(x, str) and x.isprintable() for x in self.labels):
+            raise InputError(f"labels must be {n} lines of text, one per mode")
         rigid = np.asarray(self.rigid)
         if rigid.shape != (n,) or rigid.dtype != bool:
             raise InputError(f"rigid must be {n} booleans, one per mode")
+        if np.all(rigid):
+            raise InputError("the model has no elastic mode (every mode is marked rigid)")
+        if np.any(rigid != (f < RIGID_BODY_HZ)):
+            raise InputError(f"rigid must mark exactly the modes below {RIGID_BODY_HZ:g} Hz (rigid-body), and only them")
         zeta = _real_array(self.damping_ratio, "damping_ratio", 1)
-        if zeta.shape != (n,) or np.any(zeta < 0.0) or np.any(zeta >= 1.0):
-            raise InputError(f"damping_ratio must be {n} numbers in [0, 1), one per mode")
+        if zeta.shape != (n,) or np.any(zeta < 0.0) or np.any(zeta > 0.3):
+            raise InputError(f"damping_ratio must be {n} numbers in [0, 0.3], one per mode")
         k = _real_array(self.k_red, "k_red", 1)
         if len(k) < 2 or k[0] != 0.0 or np.any(np.diff(k) <= 0.0):
             raise InputError("k_red must start at 0 and increase (at least two reduced frequencies)")
         Q = np.asarray(self.Q_gen)
         if Q.dtype.kind != "c" or Q.shape != (len(k), n, n) or not np.all(np.isfinite(Q)) or \
-                np.max(np.abs(Q), initial=0.0) > ENTRY_LIMIT:
+                np.max(np.abs(Q), initial=0.0) > Q_GEN_LIMIT:
             raise InputError(f"Q_gen must be a finite complex array of shape {(len(k), n, n)}, entries below "
-                             f"{ENTRY_LIMIT:g}")
+                             f"{Q_GEN_LIMIT:g}")
         c, mach = self.reference_chord_m, self.mach
-        if not (_is_real(c) and 0.0 < c <= 100.0):
-            raise InputError(f"reference_chord_m must be a number in (0, 100] m, got {c!r}")
+        if not (_is_real(c) and 1e-3 <= c <= 100.0):
+            raise InputError(f"reference_chord_m must be a number in [0.001, 100] m, got {c!r}")
         if not (_is_real(mach) and 0.0 <= mach < 0.9):
             raise InputError(f"mach must be a number in [0, 0.9), got {mach!r}")
-        if not all(isinstance(x, str) for x in self.hub_names):
-            raise InputError("hub_names must be texts")
+        names = self.hub_names
+        if not names or not all(isinstance(x, str) and x.isprintable() for x in names) or len(set(names)) != len(names):
+            raise InputError("hub_names must name one or more hubs, each once")
         shapes = _real_array(self.hub_shapes, "hub_shapes", 3)
-        if shapes.shape != (len(self.hub_names), 6, n) or np.max(np.abs(shapes), initial=0.0) > ENTRY_LIMIT:
-            raise InputError(f"hub_shapes must have shape {(len(self.hub_names), 6, n)}, entries below {ENTRY_LIMIT:g}")
+        if shapes.shape != (len(names), 6, n) or np.max(np.abs(shapes), initial=0.0) > HUB_SHAPE_LIMIT:
+            raise InputError(f"hub_shapes must have shape {(len(names), 6, n)}, entries below {HUB_SHAPE_LIMIT:g}")
+        still = [name for name, phi in zip(names, shapes) if not np.any(phi[:, ~rigid])]
+        if still:
+            raise InputError(f"hub {still[0]} does not move in any elastic mode (its hub_shapes are zero)")
         G = _real_array(self.gyroscopic, "gyroscopic", 2)
-        if np.max(np.abs(G), initial=0.0) > ENTRY_LIMIT:
-            raise InputError(f"the gyroscopic matrix G_gen holds entries beyond {ENTRY_LIMIT:g}")
+        if np.max(np.abs(G), initial=0.0) > GYROSCOPIC_LIMIT:
+            raise InputError(f"the gyroscopic matrix G_gen holds entries beyond {GYROSCOPIC_LIMIT:g}")
         if G.shape != (n, n) or np.max(np.abs(G + G.T), initial=0.0) > 1e-9 * max(np.max(np.abs(G), initial=0.0), 1.0):
             raise InputError(f"the gyroscopic matrix G_gen must be skew ({n} × {n})")
         h = self.rotor_angular_momentum

@@ -56,9 +56,16 @@ _INPUT_ARGUMENTS = (("propeller", "propeller"), ("variants", None), ("file", Non
 
 
 def _inputs(args) -> list:
-    """The input files of a command line (shipped names resolved)."""
-    from .io.shipped import locate
-    out = []
+    """The input files of a command line (shipped names resolved), the variants file beside the
+    propeller, and every shipped model (package data is never an output)."""
+    from .inputs.variants import variants_path
+    from .io.shipped import locate, shipped_files
+    out = list(shipped_files())
+    if getattr(args, "propeller", None) or args.command in ("build-aircraft", "sensitivity"):
+        try:
+            out.append(variants_path(args.propeller, getattr(args, "variants", None)))
+        except InputError:
+            pass
     arguments = list(_INPUT_ARGUMENTS) + [("model", "aircraft model" if args.command == "aircraft" else "pylon")]
     for name, kind in arguments:
         value = getattr(args, name, None)
@@ -105,44 +112,51 @@ def cmd_identify(args) -> int:
     from .identify import check_operating_points, identify
     from .io.files import check_writable
     from .io.hdf5 import write_transfer_matrix
-    from .transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT, RESOLUTION_LIMIT, response_resolution
+    from .transfer_matrix import self_check_failures
     from .units import DEG_TO_RAD
     check_writable(args.output, _inputs(args))
     cases = _load_cases(args)
     for warning in check_operating_points(cases):
         _err(f"tmflutter: warning: {warning}")
-    _err(f"identifying {cases[0].label} at {', '.join(f'{c.operating_point.airspeed_m_s:g}' for c in cases)} m/s")
+    if not args.quiet:
+        _err(f"identifying {cases[0].label} at {', '.join(f'{c.operating_point.airspeed_m_s:g}' for c in cases)} m/s")
     tm = identify(cases, jobs=args.jobs, progress=not args.quiet)
     write_transfer_matrix(args.output, tm)
-    failed = []
-    resolution = response_resolution(tm)
     for k in range(tm.n_operating_points):
-        lin, iso = tm.linearity_error[k], tm.isotropy_error[k]
         _err(f"V = {tm.airspeed_m_s[k]:7.4g} m/s: collective {tm.collective_rad[k] / DEG_TO_RAD:8.4f} deg, "
              f"thrust {tm.thrust_N[k]:9.4g} N, torque {tm.torque_Nm[k]:9.3g} N m | "
-             f"linearity {100 * lin:.3f} %, isotropy {100 * iso:.3f} %")
-        if lin > LINEARITY_LIMIT:
-            failed.append(f"linearity {100 * lin:.2f} % > {100 * LINEARITY_LIMIT:g} % at V = {tm.airspeed_m_s[k]:.4g} m/s")
-        if iso > ISOTROPY_LIMIT:
-            failed.append(f"isotropy {100 * iso:.2f} % > {100 * ISOTROPY_LIMIT:g} % at V = {tm.airspeed_m_s[k]:.4g} m/s")
-        if not resolution[k] >= RESOLUTION_LIMIT:
-            failed.append(f"the aerodynamic response is {resolution[k]:.2g} of the inertial one (below "
-                          f"{RESOLUTION_LIMIT:g}: nothing above rounding) at V = {tm.airspeed_m_s[k]:.4g} m/s")
+             f"linearity {100 * tm.linearity_error[k]:.3f} %, isotropy {100 * tm.isotropy_error[k]:.3f} %")
     _err(tm.derivatives().table())
     _err(f"wrote {args.output}")
+    failed = self_check_failures(tm)
     if failed:
         _err(f"tmflutter: warning: self-check failed: {'; '.join(failed)} (file written for inspection)")
         return 1
     return 0
 
 
+def _read_checked(path, what: str = "an analysis"):
+    """A transfer-matrix file whose self-checks pass (one that failed them was written for
+    inspection, not for ``what``)."""
+    from .io.hdf5 import read_transfer_matrix
+    from .transfer_matrix import self_check_failures
+    tm = read_transfer_matrix(path)
+    failed = self_check_failures(tm)
+    if failed:
+        raise InputError(f"{path} failed its self-checks ({failed[0]}{' …' if len(failed) > 1 else ''}): it is for "
+                         f"inspection with 'tmflutter derivatives', not for {what}")
+    return tm
+
+
 def cmd_derivatives(args) -> int:
     from .io.hdf5 import read_transfer_matrix
+    from .transfer_matrix import self_check_failures
     if args.op is not None and not args.plot:
         raise InputError("--op selects the operating point of --plot; give --plot too")
     if args.plot:
         _check_plot_path(args.plot, args)
     tm = read_transfer_matrix(args.file)
+    failed = self_check_failures(tm)
     f_max = tm.frequency_hz[-1]
     if args.band is not None and args.band > f_max:
         raise InputError(f"--band {args.band:g} Hz exceeds the highest identified frequency {f_max:g} Hz")
@@ -158,6 +172,9 @@ def cmd_derivatives(args) -> int:
     if not args.json:
         _err(f"{tm.label}, fit band 0–{d.band_hz:g} Hz")
         _err(d.table())
+    if failed:  # the derivatives are shown (that is what inspection is for), the exit status says so
+        _err(f"tmflutter: warning: {args.file} failed its self-checks: {'; '.join(failed)}")
+        return 1
     return 0
 
 
@@ -226,7 +243,7 @@ def cmd_pylon(args) -> int:
     if args.plot:
         _check_plot_path(args.plot, args)
     model = PylonModel.from_toml(args.model)
-    tm = read_transfer_matrix(args.file)
+    tm = _read_checked(args.file, "the pylon model")
     _check_op(args.op, tm, args.file)
     if args.at:
         f_pitch, f_yaw = args.at
@@ -252,7 +269,7 @@ def cmd_pylon(args) -> int:
         warnings.append(f"{args.file} is stable on the whole diagonal {model.grid.f_min_hz:g}–{model.grid.f_max_hz:g} Hz "
                         "(ω_stab below the map's range, or none)")
     if args.reference:
-        ref_tm = read_transfer_matrix(args.reference)
+        ref_tm = _read_checked(args.reference, "the pylon model")
         _check_op(args.op, ref_tm, args.reference)
         ref = find_f_stab(ref_tm, model, args.op)
         out["reference_omega_stab_rad_s"] = finite_or_none(ref.omega_stab_rad_s)
@@ -316,13 +333,13 @@ def _speeds(text: str):
 
 def cmd_aircraft(args) -> int:
     from .analysis.aircraft.flutter import aircraft_flutter
-    from .io.hdf5 import read_aircraft_model, read_transfer_matrix
+    from .io.hdf5 import read_aircraft_model
     if args.plot:
         _check_plot_path(args.plot, args)
     if args.file is None and not args.no_propeller:
         raise InputError("give the transfer-matrix file of the propeller, or --no-propeller for the bare aircraft")
     model = read_aircraft_model(args.model)
-    tm = None if args.no_propeller else read_transfer_matrix(args.file)
+    tm = None if args.no_propeller else _read_checked(args.file, "the aircraft")
     if args.speeds is not None:
         speeds = args.speeds
     elif tm is not None:
@@ -404,7 +421,6 @@ def cmd_timedomain(args) -> int:
     from .conventions import finite_or_none
     from .identify import identify
     from .inputs.pylon import PylonModel
-    from .io.hdf5 import read_transfer_matrix
     from .units import rad_s_to_rpm
     from .validation.timedomain import TransientSettings, time_domain_modes, validation_sweep
     if args.sweep is None and (args.f_pitch is None or args.f_yaw is None):
@@ -424,7 +440,7 @@ def cmd_timedomain(args) -> int:
     pylon = PylonModel.from_toml(args.model)
     transient = TransientSettings(duration_s=args.duration)
     if args.transfer_matrix:
-        tm = read_transfer_matrix(args.transfer_matrix)
+        tm = _read_checked(args.transfer_matrix, "the time-domain comparison")
         wanted = (prop.name, prop.variant, args.blades, args.aero)
         found = (tm.propeller, tm.variant, tm.blades, tm.aero_model)
         point = (tm.airspeed_m_s[0], tm.rotor_speed_rad_s[0], tm.density_kg_m3[0])
@@ -491,6 +507,8 @@ def _check_plot_path(path: str, args) -> None:
 
 def _support_frequency(text: str) -> float:
     value = _positive_float(text)
+    if value < 1e-3:
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} Hz is not a nacelle support frequency (at least 0.001 Hz)")
     if value > 1000.0:
         raise argparse.ArgumentTypeError(f"{_quoted(text)} Hz is not a nacelle support frequency (at most 1000 Hz)")
     return value

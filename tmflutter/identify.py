@@ -282,8 +282,8 @@ def check_operating_points(cases: Case | Sequence[Case]) -> list[str]:
         spin = op.rotor_speed_rad_s * case.timestep_s
         if spin > MAX_SPIN_PER_STEP_RAD:
             raise InputError(f"the rotor turns {spin:.3g} rad per time step at {rad_s_to_rpm(op.rotor_speed_rad_s):.5g} "
-                             f"rpm: lower the time step to at most "
-                             f"{MAX_SPIN_PER_STEP_RAD / op.rotor_speed_rad_s:.3g} s (--timestep)")
+                             f"rpm: lower the time step to at most {MAX_SPIN_PER_STEP_RAD / op.rotor_speed_rad_s:.3g} s "
+                             "(--timestep, or [identification] timestep_s / elastic_timestep_s)")
         tip_mach = math.hypot(op.airspeed_m_s, op.rotor_speed_rad_s * prop.radius_m) / op.speed_of_sound_m_s
         if tip_mach > 0.9:
             warnings.append(f"helical tip Mach number {tip_mach:.2f} at V = {op.airspeed_m_s:.4g} m/s, "

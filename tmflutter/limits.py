@@ -22,11 +22,12 @@ ROTOR_SPEED_RAD_S = (2.0 * math.pi / 60.0, 1e5 * 2.0 * math.pi / 60.0)
 DENSITY_KG_M3 = (0.01, 5.0)
 SPEED_OF_SOUND_M_S = (100.0, 1000.0)
 
-# The rotor.  A 5 cm model propeller to a 50 m rotor.
-RADIUS_M = (0.05, 50.0)
+# The rotor.  A 2 cm model propeller to a 100 m rotor.
+RADIUS_M = (0.01, 50.0)
+CHORD_M = (1e-3, 10.0)
 MASS_PER_LENGTH_KG_M = (1e-6, 1e4)
-# A solid steel bar of 0.3 m diameter has EI = 8e7 N m²: 1e10 is beyond any blade.
-STIFFNESS_N_M2 = (1e-6, 1e10)
+# The root of a 60 m wind-turbine blade bends with EI ≈ 2e10 N m²: 1e11 is beyond any blade.
+STIFFNESS_N_M2 = (1e-6, 1e11)
 HUB_MASS_KG = (1e-6, 1e5)
 HUB_INERTIA_KG_M2 = (1e-9, 1e5)
 COLLECTIVE_RAD = (-0.5 * math.pi, 0.5 * math.pi)
@@ -44,8 +45,11 @@ PIVOT_DISTANCE_M = (0.0, 20.0)
 PYLON_INERTIA_KG_M2 = (1e-6, 1e7)
 SUPPORT_FREQUENCY_HZ = (1e-3, 1000.0)
 
-# Results of the identification (a transfer-matrix file): loads per unit motion up to 1e12 N/m.
+# Results of the identification (a transfer-matrix file): loads per unit motion up to 1e12 N/m, and
+# the rotor's rigid-body properties that the inputs above allow.
 TRANSFER_MATRIX_ENTRY = 1e12
+ROTOR_MASS_KG = (1e-6, 1e8)
+ROTOR_INERTIA_KG_M2 = (1e-9, 1e10)
 
 
 def is_number(value) -> bool:

@@ -14,8 +14,8 @@ from . import __version__
 from .conventions import AERO_MODELS, BLADE_MODELS, DOF_NAMES, LOAD_NAMES, NAME_PATTERN, ROTATIONS, configuration_label
 from .derivatives import Derivatives, fit_derivatives
 from .errors import InputError
-from .limits import (AIRSPEED_M_S, COLLECTIVE_RAD, DENSITY_KG_M3, RADIUS_M, ROTOR_SPEED_RAD_S, TRANSFER_MATRIX_ENTRY,
-                     check_range, is_number)
+from .limits import (AIRSPEED_M_S, COLLECTIVE_RAD, DENSITY_KG_M3, RADIUS_M, ROTOR_INERTIA_KG_M2, ROTOR_MASS_KG,
+                     ROTOR_SPEED_RAD_S, TRANSFER_MATRIX_ENTRY, check_range, is_number)
 
 # Self-check limits (issue 2): relative change of H with the second pulse amplitude, and the
 # disagreement of the rotor symmetry pairs of the derivatives.
@@ -105,8 +105,9 @@ class TransferMatrix:
         if not (isinstance(self.n_blades, numbers.Integral) and not isinstance(self.n_blades, (bool, np.bool_))
                 and 2 <= self.n_blades <= 12):
             raise InputError(f"n_blades must be an integer from 2 to 12, got {self.n_blades!r}")
-        for name in ("polar_inertia_kg_m2", "rotor_mass_kg", "diametral_inertia_kg_m2"):
-            check_range(getattr(self, name), name, (0.0, 1e6), low_open=True)
+        check_range(self.rotor_mass_kg, "rotor_mass_kg", ROTOR_MASS_KG, "kg")
+        for name in ("polar_inertia_kg_m2", "diametral_inertia_kg_m2"):
+            check_range(getattr(self, name), name, ROTOR_INERTIA_KG_M2, "kg m^2")
         n_op = len(_per_operating_point(self.airspeed_m_s, "airspeed_m_s", None))
         for name, limits in (("airspeed_m_s", AIRSPEED_M_S), ("rotor_speed_rad_s", ROTOR_SPEED_RAD_S),
                              ("density_kg_m3", DENSITY_KG_M3), ("collective_rad", COLLECTIVE_RAD),
@@ -138,6 +139,10 @@ class TransferMatrix:
         band = self.settings.get("fit_band_hz", 20.0)
         if not (is_number(band) and 0.0 < band <= w[-1] / (2 * math.pi) + 1e-9):
             raise InputError(f"settings fit_band_hz must be a number in (0, {w[-1] / (2 * math.pi):g}] Hz, got {band!r}")
+        if np.count_nonzero(w <= 2 * math.pi * band * (1 + 1e-9)) < 3:
+            raise InputError(f"settings fit_band_hz ({band:g} Hz) must hold at least three base frequencies")
+        if not _all_finite(self.settings):
+            raise InputError("settings hold a non-finite number")
         for name in ("software_version", "created_utc", "inputs_sha256"):
             if not isinstance(getattr(self, name), str):
                 raise InputError(f"{name} must be text, got {getattr(self, name)!r}")
@@ -172,6 +177,33 @@ class TransferMatrix:
         """Bode plot of the main entries of H; see ``plots.plot_transfer_matrix``."""
         from .present.plots import plot_transfer_matrix
         return plot_transfer_matrix(self, op=op, entries=entries, axes=ax)
+
+
+def _all_finite(value) -> bool:
+    """No NaN or infinity anywhere in a JSON-like value."""
+    if isinstance(value, dict):
+        return all(_all_finite(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return all(_all_finite(v) for v in value)
+    return not (isinstance(value, float) and not math.isfinite(value))
+
+
+def self_check_failures(tm: TransferMatrix) -> list[str]:
+    """What the identification's self-checks find wrong, one line per failed check and operating
+    point (empty: all pass): linearity, isotropy, and a response that stands above the rounding of
+    the inertial one."""
+    failed = []
+    resolution = response_resolution(tm)
+    for k, V in enumerate(tm.airspeed_m_s):
+        lin, iso = tm.linearity_error[k], tm.isotropy_error[k]
+        if lin > LINEARITY_LIMIT:
+            failed.append(f"linearity {100 * lin:.2f} % > {100 * LINEARITY_LIMIT:g} % at V = {V:.4g} m/s")
+        if iso > ISOTROPY_LIMIT:
+            failed.append(f"isotropy {100 * iso:.2f} % > {100 * ISOTROPY_LIMIT:g} % at V = {V:.4g} m/s")
+        if not resolution[k] >= RESOLUTION_LIMIT:
+            failed.append(f"the aerodynamic response is {resolution[k]:.2g} of the inertial one (below "
+                          f"{RESOLUTION_LIMIT:g}: nothing above rounding) at V = {V:.4g} m/s")
+    return failed
 
 
 def response_resolution(tm: TransferMatrix) -> np.ndarray:

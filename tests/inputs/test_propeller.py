@@ -78,7 +78,7 @@ _DELETE = object()
 BAD_FIELDS = [
     (("propeller", "radius_m"), _DELETE, "missing field 'radius_m' in \\[propeller\\]"),
     (("blade", "chrod_m"), {"root": 0.2, "tip": 0.1}, "unknown field 'chrod_m' in \\[blade\\].*did you mean 'chord_m'"),
-    (("blade", "chord_m", "root"), -0.22, "chord_m must be positive"),
+    (("blade", "chord_m", "root"), -0.22, "chord_m must be at least 0.001 m"),
     (("blade", "chord_m", "tip"), math.nan, "must be finite"),
     (("propeller", "radius_m"), 0.2, "must exceed the blade root_radius_m"),
     (("propeller", "n_blades"), 0, "n_blades must be an integer from 2 to 12"),

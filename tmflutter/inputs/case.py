@@ -45,6 +45,10 @@ class Case:
         check_blade_model(self.propeller, self.blades)
         if self.aero_model not in AERO_MODELS:
             raise InputError(f"unknown aerodynamic model {self.aero_model!r}; use 'quasi-steady' or 'unsteady'")
+        elastic = self.propeller.blade.elastic
+        if self.blades == "elastic" and self.timestep_s > 2.0 * elastic.damping_time_s * (1 + 1e-9):
+            raise InputError(f"elastic time step {self.timestep_s:g} s exceeds twice the blade damping time "
+                             f"{elastic.damping_time_s:g} s: the blade hinge springs would go unstable")
 
     @property
     def timestep_s(self) -> float:

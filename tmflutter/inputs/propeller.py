@@ -17,7 +17,7 @@ import numpy as np
 from ..conventions import NAME_PATTERN, ROTATIONS, spin_sign
 from ..errors import InputError
 from ..io.files import read_toml
-from ..limits import (AIRSPEED_M_S, DENSITY_KG_M3, HUB_INERTIA_KG_M2, HUB_MASS_KG, MASS_PER_LENGTH_KG_M, RADIUS_M,
+from ..limits import (AIRSPEED_M_S, CHORD_M, DENSITY_KG_M3, HUB_INERTIA_KG_M2, HUB_MASS_KG, MASS_PER_LENGTH_KG_M, RADIUS_M,
                       ROTOR_SPEED_RAD_S, SPEED_OF_SOUND_M_S, STIFFNESS_N_M2, check_range, is_number)
 from ..io.shipped import locate
 from ..units import DEG_TO_RAD, rad_s_to_rpm, rpm_to_rad_s
@@ -393,8 +393,8 @@ class Propeller:
             raise InputError(f"propeller radius_m ({self.radius_m}) must exceed the blade root_radius_m "
                              f"({self.blade.root_radius_m})")
         r = np.linspace(self.blade.root_radius_m, self.radius_m, 101)
-        if np.any(self.blade.chord_m(r) <= 0.0):
-            raise InputError("blade chord_m must be positive from the root to the tip")
+        if np.any(self.blade.chord_m(r) < CHORD_M[0]):
+            raise InputError(f"blade chord_m must be at least {CHORD_M[0]:g} m from the root to the tip")
         if np.any(self.blade.chord_m(r) > 0.5 * self.radius_m):
             raise InputError("blade chord_m exceeds half the radius: not a propeller blade")
         mass = self.blade.mass_per_length_kg_m(r)

@@ -52,7 +52,16 @@ class Variant:
             raise InputError(f"variant {self.name}: a stiffness scale must be positive")
 
     def apply(self, prop: Propeller, blades: str) -> Propeller:
-        """The propeller with this variant applied, for the blade model ``blades``."""
+        """The propeller with this variant applied, for the blade model ``blades``; a propeller that
+        the variant makes invalid is refused with the variant's name."""
+        try:
+            return self._applied(prop, blades)
+        except InputError as exc:
+            if str(exc).startswith(f"variant {self.name}"):
+                raise
+            raise InputError(f"variant {self.name}: {exc}") from None
+
+    def _applied(self, prop: Propeller, blades: str) -> Propeller:
         if blades not in self.blades:
             raise InputError(f"variant {self.name} is defined for {' and '.join(self.blades)} blades only, "
                              f"not {blades}")

@@ -81,6 +81,8 @@ def check_writable(path: str | Path, inputs=()) -> None:
         raise InputError(f"cannot write {path}: directory {folder} does not exist")
     if not os.access(folder, os.W_OK):
         raise InputError(f"cannot write {path}: directory {folder} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise InputError(f"will not write {path}: it is read-only")
 
 
 def write_text(path: str | Path, text: str) -> None:
@@ -102,9 +104,34 @@ def save_figure(fig_or_axes, path: str | Path) -> None:
     plt.close(fig)
 
 
+# Input text files (TOML) are small: a propeller file is 3 kB.
+MAX_INPUT_BYTES = 10_000_000
+
+
+def check_readable(path: str | Path) -> Path:
+    """An input path that names a regular file of at most ``MAX_INPUT_BYTES`` (a device or FIFO would
+    be read without end), or an ``InputError`` naming it."""
+    if not str(path):
+        raise InputError("no file name given")
+    path = Path(path)
+    try:
+        if not path.exists():
+            raise InputError(f"file not found: {path}")
+        if path.is_dir():
+            raise InputError(f"{path} is a directory, not a file")
+        if not path.is_file():
+            raise InputError(f"{path} is not a regular file (a FIFO, device or socket)")
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InputError(f"cannot read {str(path)[:60]}: {exc.strerror or exc}") from None
+    if size > MAX_INPUT_BYTES:
+        raise InputError(f"{path} holds {size} bytes: not an input file of tmflutter (at most {MAX_INPUT_BYTES})")
+    return path
+
+
 def read_text(path: str | Path) -> str:
     """The text of a file, or an ``InputError`` naming the file."""
-    path = Path(path)
+    path = check_readable(path)
     try:
         return path.read_text()
     except FileNotFoundError:
@@ -119,7 +146,7 @@ def read_text(path: str | Path) -> str:
 
 def read_toml(path: str | Path) -> dict:
     """The parsed TOML file, or an ``InputError`` naming the file and what is wrong with it."""
-    path = Path(path)
+    path = check_readable(path)
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)

@@ -84,7 +84,14 @@ def _scalar(value):
     return value.item() if isinstance(value, np.generic) else value
 
 
+# The largest dataset a reader takes (a transfer matrix of 100 operating points on 20 001 base
+# frequencies is 7.2e7 entries); a damaged shape is refused before memory is asked for it.
+MAX_DATASET_ELEMENTS = 10**8
+
+
 def _open(path: str | Path, schema: str, version: int) -> h5py.File:
+    if not str(path):
+        raise FileFormatError("no file name given")
     path = Path(path)
     if not path.exists():
         raise FileFormatError(f"file not found: {path}")
@@ -126,6 +133,8 @@ def _dataset(f: h5py.File, name: str):
     obj = f.get(name)
     if not isinstance(obj, h5py.Dataset):
         raise FileFormatError(f"{name} is {'missing' if obj is None else 'not a dataset'}")
+    if obj.size is not None and obj.size > MAX_DATASET_ELEMENTS:
+        raise FileFormatError(f"{name} claims {obj.size} entries (at most {MAX_DATASET_ELEMENTS:g})")
     return obj[()]
 
 

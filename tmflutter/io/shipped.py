@@ -64,6 +64,12 @@ def _is_kind(path: Path, kind: str) -> bool:
         return False
 
 
+def shipped_files() -> list[Path]:
+    """Every file of the shipped models (an output may never be one of them)."""
+    folders = {shipped_directory(kind) for kind in KINDS}
+    return sorted(p for folder in folders for p in folder.iterdir() if p.is_file())
+
+
 def shipped_names(kind: str) -> list[str]:
     """Names of the shipped models of ``kind``."""
     return sorted(p.stem for p in shipped_directory(kind).iterdir() if _is_kind(p, kind))

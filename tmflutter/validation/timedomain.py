@@ -83,9 +83,11 @@ class TransientSettings:
                              "with a linear model")
         if not 4 <= self.model_order <= 60:
             raise InputError("time-domain model_order must lie in [4, 60]")
-        if self.timestep_s > 1e-4 or self.duration_s / self.timestep_s > 2e6:
-            raise InputError("time-domain timestep_s must be at most 1e-4 s (the elastic blades' limit) and the run "
-                             "at most 2 million steps")
+        if self.timestep_s > 1e-4:
+            raise InputError("time-domain timestep_s must be at most 1e-4 s (the elastic blades' limit)")
+        if self.duration_s / self.timestep_s > 2e6:
+            raise InputError(f"a time-domain run of {self.duration_s:g} s at {self.timestep_s:g} s would take more than "
+                             "2 million steps: shorten --duration")
 
 
 @dataclass

@@ -26,21 +26,28 @@ from .fem import StickModel
 STIFF = 1e12  # links and mount translations that are rigid in all but name [N m², N/m]
 
 
-# Beyond any aircraft: positions and lengths [m], masses [kg], stiffnesses [N, N m²], frequencies [Hz].
-LIMIT = 1e15
+# Physical ranges of the parameter file: beyond them no aircraft (the largest has a 117 m span and
+# root bending stiffness of order 1e11 N m²; a model aircraft weighs a kilogram).
+EXTENT_M = 500.0                      # coordinates of the structure
+LENGTH_M = (1e-3, 100.0)              # chords, distances
+STIFFNESS = (1e-3, 1e13)              # EA [N], EI and GJ [N m²]
+MASS_KG = (1e-6, 1e6)                 # lumped masses
+MASS_PER_LENGTH_KG_M = (1e-6, 1e5)
+INERTIA_KG_M2 = (1e-9, 1e8)
+MOUNT_FREQUENCY_HZ = (0.1, 200.0)
 
 
 def _vec(t: TomlTable, key: str) -> np.ndarray:
     value = t.numbers(key)
-    if len(value) != 3 or max(abs(v) for v in value) > 1e4:
-        raise InputError(f"field '{key}' in {t.where} must be a list of three coordinates within ±1e4 m")
+    if len(value) != 3 or max(abs(v) for v in value) > EXTENT_M:
+        raise InputError(f"field '{key}' in {t.where} must be a list of three coordinates within ±{EXTENT_M:g} m")
     return np.array(value, dtype=float)
 
 
-def _positive(t: TomlTable, key: str) -> float:
+def _ranged(t: TomlTable, key: str, limits: tuple[float, float], unit: str) -> float:
     v = t.number(key)
-    if not 0 < v <= LIMIT:
-        raise InputError(f"field '{key}' in {t.where} must be positive (and at most {LIMIT:g}), got {v:g}")
+    if not limits[0] <= v <= limits[1]:
+        raise InputError(f"field '{key}' in {t.where} must lie in [{limits[0]:g}, {limits[1]:g}] {unit}, got {v:g}")
     return v
 
 
@@ -103,8 +110,8 @@ class _AircraftTable:
 
     @classmethod
     def from_table(cls, a: TomlTable) -> "_AircraftTable":
-        out = cls(a.string("name"), a.integer("n_modes"), a.number("mach"), _positive(a, "reference_chord_m"),
-                  np.array(a.numbers("reduced_frequencies"), dtype=float), _bounded(a, "modal_damping_ratio", 0.0, 0.99))
+        out = cls(a.string("name"), a.integer("n_modes"), a.number("mach"), _ranged(a, "reference_chord_m", LENGTH_M, "m"),
+                  np.array(a.numbers("reduced_frequencies"), dtype=float), _bounded(a, "modal_damping_ratio", 0.0, 0.3))
         a.finish()
         k_red = out.k_red
         if not (0.0 <= out.mach < 0.9):
@@ -143,7 +150,7 @@ def build_aircraft(path: str | Path, rotor: dict) -> AircraftModel:
         engine = top.table("engine")
         top.finish()
         _add_engines(b, engine, rotor, wing_nodes)
-    return _assemble(b, aircraft, rotor, text)
+        return _assemble(b, aircraft, rotor, text)
 
 
 class _Fuselage:
@@ -158,11 +165,15 @@ class _Fuselage:
 
 def _add_fuselage(b: _Builder, f: TomlTable) -> _Fuselage:
     xs, ms = np.array(f.numbers("x_m"), float), np.array(f.numbers("mass_kg"), float)
-    EA, GJ, EIl, EIv = (_positive(f, "EA_N"), _positive(f, "GJ_N_m2"), _positive(f, "EI_lateral_N_m2"),
-                        _positive(f, "EI_vertical_N_m2"))
+    EA, GJ, EIl, EIv = (_ranged(f, name, STIFFNESS, unit) for name, unit in
+                        (("EA_N", "N"), ("GJ_N_m2", "N m^2"), ("EI_lateral_N_m2", "N m^2"), ("EI_vertical_N_m2", "N m^2")))
     f.finish()
     if len(xs) != len(ms) or len(xs) < 3:
         raise InputError("fuselage x_m and mass_kg must be lists of the same length (≥ 3)")
+    if np.any(np.diff(xs) <= 0.0) or np.max(np.abs(xs)) > EXTENT_M:
+        raise InputError(f"fuselage x_m must increase strictly (stations from nose to tail) within ±{EXTENT_M:g} m")
+    if np.any(ms < MASS_KG[0]) or np.any(ms > MASS_KG[1]):
+        raise InputError(f"fuselage mass_kg must lie in [{MASS_KG[0]:g}, {MASS_KG[1]:g}] kg at every station")
     fus = [b.node(f"fus{i}", (x, 0.0, 0.0)) for i, x in enumerate(xs)]
     for i in range(len(fus) - 1):
         b.beam("fuselage", fus[i], fus[i + 1], EA, GJ, EIl, EIv)
@@ -175,15 +186,19 @@ def _add_wings(b: _Builder, w: TomlTable, fuselage: _Fuselage) -> dict:
     """Both wings on their elastic axis, with distributed mass and torsion inertia; returns the
     node indices and names of each side ("R", "L")."""
     root_le, tip_le = _vec(w, "root_le_m"), _vec(w, "tip_le_m")
-    c_root, c_tip = _positive(w, "root_chord_m"), _positive(w, "tip_chord_m")
+    c_root, c_tip = _ranged(w, "root_chord_m", LENGTH_M, "m"), _ranged(w, "tip_chord_m", LENGTH_M, "m")
     ea, cg = _bounded(w, "elastic_axis_over_chord", 0.0, 1.0), _bounded(w, "cg_over_chord", 0.0, 1.0)
     n_st = _count(w, "n_stations", 2, 200)
-    m_root, m_tip = _positive(w, "mass_root_kg_m"), _positive(w, "mass_tip_kg_m")
-    j_ratio = _positive(w, "torsion_inertia_over_chord2")
-    props = {k: (_positive(w, f"{k}_root_N_m2"), _positive(w, f"{k}_tip_N_m2")) for k in ("EI_bending", "EI_inplane", "GJ")}
-    wing_EA = _positive(w, "EA_N")
+    m_root = _ranged(w, "mass_root_kg_m", MASS_PER_LENGTH_KG_M, "kg/m")
+    m_tip = _ranged(w, "mass_tip_kg_m", MASS_PER_LENGTH_KG_M, "kg/m")
+    j_ratio = _bounded(w, "torsion_inertia_over_chord2", 1e-6, 1.0)
+    props = {k: (_ranged(w, f"{k}_root_N_m2", STIFFNESS, "N m^2"), _ranged(w, f"{k}_tip_N_m2", STIFFNESS, "N m^2"))
+             for k in ("EI_bending", "EI_inplane", "GJ")}
+    wing_EA = _ranged(w, "EA_N", STIFFNESS, "N")
     n_ps, n_pc = _count(w, "panels_span", 1, 500), _count(w, "panels_chord", 1, 100)
     w.finish()
+    if not (root_le[1] >= 0.0 and tip_le[1] > root_le[1] + LENGTH_M[0]):
+        raise InputError("the wing's root_le_m and tip_le_m must describe the right wing: 0 ≤ y_root < y_tip")
     wing_nodes = {}
     for side, tag in ((1.0, "R"), (-1.0, "L")):
         root_ea = root_le + np.array([ea * c_root, 0, 0])
@@ -213,12 +228,17 @@ def _add_wings(b: _Builder, w: TomlTable, fuselage: _Fuselage) -> dict:
 def _add_tail(b: _Builder, t: TomlTable, vertical: bool, fuselage: _Fuselage) -> None:
     """A horizontal tail (both sides) or the vertical tail, on an axis at 40 % of the chord."""
     root_le, tip_le = _vec(t, "root_le_m"), _vec(t, "tip_le_m")
-    c_root, c_tip = _positive(t, "root_chord_m"), _positive(t, "tip_chord_m")
+    c_root, c_tip = _ranged(t, "root_chord_m", LENGTH_M, "m"), _ranged(t, "tip_chord_m", LENGTH_M, "m")
     n_st = _count(t, "n_stations", 2, 200)
-    m_len = _positive(t, "mass_kg_m")
-    EIb, EIi, GJ = _positive(t, "EI_bending_N_m2"), _positive(t, "EI_inplane_N_m2"), _positive(t, "GJ_N_m2")
+    m_len = _ranged(t, "mass_kg_m", MASS_PER_LENGTH_KG_M, "kg/m")
+    EIb, EIi, GJ = (_ranged(t, name, STIFFNESS, "N m^2") for name in ("EI_bending_N_m2", "EI_inplane_N_m2", "GJ_N_m2"))
     n_ps, n_pc = _count(t, "panels_span", 1, 500), _count(t, "panels_chord", 1, 100)
     t.finish()
+    axis = 2 if vertical else 1  # the span runs up the fin, outboard on the tailplane
+    if not (root_le[axis] >= 0.0 and tip_le[axis] >= root_le[axis] + LENGTH_M[0]):
+        direction = "above" if vertical else "outboard of"
+        raise InputError(f"{t.where}: tip_le_m must lie {direction} root_le_m (a surface with span, the right "
+                         "half of a tailplane)")
     sides = ((1.0, ""),) if vertical else ((1.0, "R"), (-1.0, "L"))
     for side, tag in sides:
         root_ea = root_le + np.array([0.4 * c_root, 0, 0])
@@ -243,15 +263,21 @@ def _add_engines(b: _Builder, e: TomlTable, rotor: dict, wing_nodes: dict) -> No
     """An engine on each wing: a nacelle on pitch and yaw mount springs about a pivot behind the
     hub, the rotor's rigid-body inertia at the hub.  The mount frequencies refer to the inertia of
     nacelle and rotor about the pivot."""
-    y_e, hub_x, hub_z = _positive(e, "y_m"), _bounded(e, "hub_x_m", -1e4, 1e4), _bounded(e, "hub_z_m", -1e4, 1e4)
-    a_p = _positive(e, "pivot_distance_m")
-    m_n, d_n = _positive(e, "nacelle_mass_kg"), _bounded(e, "nacelle_cg_behind_pivot_m", -1e3, 1e3)
-    I_n, I_nr = _positive(e, "nacelle_pitch_inertia_kg_m2"), _positive(e, "nacelle_roll_inertia_kg_m2")
-    f_pitch, f_yaw = _positive(e, "mount_pitch_frequency_hz"), _positive(e, "mount_yaw_frequency_hz")
+    y_e, hub_x, hub_z = (_bounded(e, name, -EXTENT_M, EXTENT_M) for name in ("y_m", "hub_x_m", "hub_z_m"))
+    a_p = _ranged(e, "pivot_distance_m", LENGTH_M, "m")
+    m_n = _ranged(e, "nacelle_mass_kg", MASS_KG, "kg")
+    d_n = _bounded(e, "nacelle_cg_behind_pivot_m", -LENGTH_M[1], LENGTH_M[1])
+    I_n = _ranged(e, "nacelle_pitch_inertia_kg_m2", INERTIA_KG_M2, "kg m^2")
+    I_nr = _ranged(e, "nacelle_roll_inertia_kg_m2", INERTIA_KG_M2, "kg m^2")
+    f_pitch = _ranged(e, "mount_pitch_frequency_hz", MOUNT_FREQUENCY_HZ, "Hz")
+    f_yaw = _ranged(e, "mount_yaw_frequency_hz", MOUNT_FREQUENCY_HZ, "Hz")
     e.finish()
     m_r, Ix, Id = rotor["mass_kg"], rotor["polar_inertia_kg_m2"], rotor["diametral_inertia_kg_m2"]
     I_pivot = I_n + m_n * d_n**2 + Id + m_r * a_p**2
     k_pitch, k_yaw = I_pivot * (2 * math.pi * f_pitch) ** 2, I_pivot * (2 * math.pi * f_yaw) ** 2
+    span = [abs(b.model.nodes[i][1]) for i in wing_nodes["R"][0]]
+    if not min(span) <= y_e <= max(span):
+        raise InputError(f"engine y_m ({y_e:g} m) must lie on the wing, between y = {min(span):g} and {max(span):g} m")
     for side, tag in ((1.0, "R"), (-1.0, "L")):
         idx, _ = wing_nodes[tag]
         positions = np.array([b.model.nodes[i] for i in idx])
@@ -273,10 +299,15 @@ def _assemble(b: _Builder, aircraft: _AircraftTable, rotor: dict, text: str) -> 
     rotors' gyroscopic coupling."""
     modes = b.model.modes(aircraft.n_modes)
     labels, rigid = _label_modes(b, modes)
+    if int(np.sum(rigid)) != 6:
+        raise InputError(f"the aircraft has {int(np.sum(rigid))} rigid-body modes, not 6 (below 0.05 Hz): a part is "
+                         "too heavy or too soft against the rest — check the masses, stiffnesses and mount frequencies")
     positions = {nm: modes.nodes[k] for k, nm in enumerate(modes.names)}
     shapes = {nm: modes.at(k) for k, nm in enumerate(modes.names)}
     ga = dlm.generalized_aerodynamics(b.surfaces, positions, shapes, aircraft.mach, aircraft.k_red,
                                       aircraft.reference_chord_m)
+    if not np.all(np.isfinite(ga.Q_hh)):
+        raise InputError("the doublet lattice gives non-finite forces for these surfaces: check their geometry")
     hub_shapes = np.array([HUB_FROM_MODEL @ modes.at(i) for _, i in b.hubs])
     damping = np.where(rigid, 0.0, aircraft.modal_damping_ratio)
     h = angular_momentum(rotor["rotation"], rotor["polar_inertia_kg_m2"], rotor["rotor_speed_rad_s"])

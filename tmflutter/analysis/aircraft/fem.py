@@ -93,6 +93,8 @@ class StickModel:
                 raise InputError(f"beam {self.names[a]}–{self.names[b]}: {name} must be positive")
         d = self.nodes[b] - self.nodes[a]
         L = float(np.linalg.norm(d))
+        if not L > 1e-9:
+            raise InputError(f"beam {self.names[a]}–{self.names[b]} has no length (its nodes coincide)")
         R = _rotation(d, np.asarray(up, dtype=float))
         T = np.kron(np.eye(4), R)
         self._K.append((a, b, T.T @ frame_stiffness(L, EA, GJ, EI_1, EI_2) @ T))
