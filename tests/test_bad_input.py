@@ -328,9 +328,8 @@ def test_a_read_only_output_is_not_replaced(workdir, capsys):
     locked = workdir / "m.xml"
     locked.write_text("keep")
     locked.chmod(0o444)
-    if os.access(locked, os.W_OK):
-        pytest.skip("running as a user who may write read-only files")
     refused(capsys, ["model", "g5.toml", "--collective-deg", "30", "--mjcf", locked], "it is read-only")
+    assert locked.read_text() == "keep"
 
 
 def test_a_file_that_failed_its_self_checks_is_for_inspection_only(tmp_path, two_speeds, capsys):

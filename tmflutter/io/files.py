@@ -81,8 +81,8 @@ def check_writable(path: str | Path, inputs=()) -> None:
         raise InputError(f"cannot write {path}: directory {folder} does not exist")
     if not os.access(folder, os.W_OK):
         raise InputError(f"cannot write {path}: directory {folder} is not writable")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise InputError(f"will not write {path}: it is read-only")
+    if path.exists() and (not os.access(path, os.W_OK) or not path.stat().st_mode & 0o222):
+        raise InputError(f"will not write {path}: it is read-only")  # (even for root, who may)
 
 
 def write_text(path: str | Path, text: str) -> None:
