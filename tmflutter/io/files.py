@@ -133,7 +133,7 @@ def read_text(path: str | Path) -> str:
     """The text of a file, or an ``InputError`` naming the file."""
     path = check_readable(path)
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(f"file not found: {path}") from None
     except IsADirectoryError:
@@ -146,26 +146,17 @@ def read_text(path: str | Path) -> str:
 
 def read_toml(path: str | Path) -> dict:
     """The parsed TOML file, or an ``InputError`` naming the file and what is wrong with it."""
-    path = check_readable(path)
+    text = read_text(path)
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"file not found: {path}") from None
-    except IsADirectoryError:
-        raise InputError(f"{path} is a directory, not a TOML file") from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path} is not a text file") from None
     except RecursionError:
         raise InputError(f"{path} nests its arrays or tables too deeply") from None
     except ValueError as exc:  # e.g. an integer of more digits than Python converts
         reason = "it holds an integer of more than 4300 digits" if "digits" in str(exc) else \
             " ".join(str(exc).split())[:200]
         raise InputError(f"{path} is not valid TOML: {reason}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
 
 
 def ensure_directory(path: str | Path) -> Path:
