@@ -21,6 +21,10 @@ RTOL_ELASTIC = 1e-10
 # difference of two equal derivatives, the linearity error one of H at two amplitudes): with elastic
 # blades they vary by up to 7e-11 and 2.4e-12 between process states (measured in clean-clone CI runs).
 CHECK_ATOL = 1e-9
+# The trimmed thrust and torque are the trim's residues (at windmilling 0.004 N and 4e-5 N m, the trim
+# converges to 1e-6 of the torque per degree, ~1e-3 N m): they moved by 1.1e-11 N between process
+# states.  Compared to 1e-9 (N, N m) absolute.
+RESIDUE_ATOL = {"thrust_N": 1e-9, "torque_Nm": 1e-9}
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 
@@ -62,7 +66,8 @@ def test_identification_file_equals_the_reference(blades, fixture, request, tmp_
         if blades == "rigid":
             _assert_same(new[key], old[key], key)
         else:
-            _assert_same(new[key], old[key], key, RTOL_ELASTIC, CHECK_ATOL if key.startswith("checks/") else 0.0)
+            atol = CHECK_ATOL if key.startswith("checks/") else RESIDUE_ATOL.get(key, 0.0)
+            _assert_same(new[key], old[key], key, RTOL_ELASTIC, atol)
 
 
 def test_quick_study_csv_equals_the_reference(quick_study_dir):
