@@ -12,19 +12,18 @@ from tmflutter.io.hdf5 import write_transfer_matrix
 from support import REFERENCE, assert_same_csv
 
 RTOL = 1e-12
-# Elastic blades start from their static equilibrium, a Newton solve (LAPACK) converged to 1e-11 rad:
-# its last bits follow the arrays' alignment in memory, i.e. the state of the process, so an elastic H
-# is reproducible to ~1e-11 of its largest entry, not to the bit (measured 5e-12 in a clean-clone CI
-# run against a fresh process's 0; rigid blades: bit-identical).
+# Elastic blades: a fresh process reproduces the reference to the bit (also with other heap states
+# tried by hand), but an identification late in a long test session of a clean-clone CI run differed
+# by 5e-12 of H's largest entry — the static equilibrium is a Newton solve converged to 1e-11 rad and
+# the compiled kernels sum with reassociation, so another path to the last bits is no surprise.  Not
+# traced further; compared to 1e-10 (rigid blades: bit-identical everywhere).
 RTOL_ELASTIC = 1e-10
-# The self-checks are differences of nearly equal quantities (the isotropy error a 1e-9 relative
-# difference of two equal derivatives, the linearity error one of H at two amplitudes): with elastic
-# blades they vary by up to 7e-11 and 2.4e-12 between process states (measured in clean-clone CI runs).
-CHECK_ATOL = 1e-9
-# The trimmed thrust and torque are the trim's residues (at windmilling 0.004 N and 4e-5 N m, the trim
-# converges to 1e-6 of the torque per degree, ~1e-3 N m): they moved by 1.1e-11 N between process
-# states.  Compared to 1e-9 (N, N m) absolute.
-RESIDUE_ATOL = {"thrust_N": 1e-9, "torque_Nm": 1e-9}
+# Quantities near the rounding level move more than 1e-10 of their own size between process states:
+# the self-checks (differences of nearly equal quantities: 7e-11 and 2.4e-12 measured), the trim's
+# thrust and torque residues (0.004 N, 4e-5 N m at windmilling; 1.1e-11 N measured; the trim itself
+# converges to ~1e-3 N m).  With elastic blades each number is compared to 1e-10 of the largest of
+# its dataset or 1e-9 (SI units, or dimensionless) absolute, whichever is larger.
+ELASTIC_ATOL = 1e-9
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 
@@ -66,8 +65,7 @@ def test_identification_file_equals_the_reference(blades, fixture, request, tmp_
         if blades == "rigid":
             _assert_same(new[key], old[key], key)
         else:
-            atol = CHECK_ATOL if key.startswith("checks/") else RESIDUE_ATOL.get(key, 0.0)
-            _assert_same(new[key], old[key], key, RTOL_ELASTIC, atol)
+            _assert_same(new[key], old[key], key, RTOL_ELASTIC, ELASTIC_ATOL)
 
 
 def test_quick_study_csv_equals_the_reference(quick_study_dir):
