@@ -296,7 +296,8 @@ def test_outputs_never_replace_a_fifo_a_link_or_a_device(workdir, capsys, kind):
 
 def test_json_never_holds_nan(capsys):
     from tmflutter.cli import _print_json
-    with pytest.raises(Exception, match="non-finite"):
+    from tmflutter.errors import InputError
+    with pytest.raises(InputError, match="non-finite"):
         _print_json({"x": float("nan")})
     _print_json({"x": None, "y": 1.5})
     assert json.loads(capsys.readouterr().out) == {"x": None, "y": 1.5}
@@ -343,6 +344,10 @@ def test_a_file_that_failed_its_self_checks_is_for_inspection_only(tmp_path, two
     assert "failed its self-checks: the aerodynamic response is 0 of the inertial one" in captured.err
     refused(capsys, ["pylon", h, "--op", "1"], "failed its self-checks")
     refused(capsys, ["aircraft", h, "--speeds", "120:142:11"], "not for the aircraft")
+    good = tmp_path / "good.h5"
+    write_transfer_matrix(good, two_speeds)
+    refused(capsys, ["pylon", good, "--op", "1", "--plot", tmp_path / "map.png", "--overlay", h], "failed its self-checks")
+    assert not (tmp_path / "map.png").exists()
     write_transfer_matrix(h, replace(two_speeds, linearity_error=np.array([0.5, 0.0])))
     refused(capsys, ["pylon", h], "linearity 50.00 % > 1 %")
 

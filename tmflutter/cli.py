@@ -135,7 +135,7 @@ def cmd_identify(args) -> int:
     return 0
 
 
-def _read_checked(path, what: str = "an analysis"):
+def _analysable(path, what: str = "an analysis"):
     """A transfer-matrix file whose self-checks pass (one that failed them was written for
     inspection, not for ``what``)."""
     from .io.hdf5 import read_transfer_matrix
@@ -235,7 +235,6 @@ def cmd_pylon(args) -> int:
     from .analysis.pylon import find_f_stab, pylon_modes, relative_change, stability_map
     from .conventions import finite_or_none
     from .inputs.pylon import PylonModel
-    from .io.hdf5 import read_transfer_matrix
     if args.at and (args.plot or args.overlay or args.reference):
         raise InputError("--at gives the modes at one point; --plot, --overlay and --reference belong to the map")
     if args.overlay and not args.plot:
@@ -243,7 +242,7 @@ def cmd_pylon(args) -> int:
     if args.plot:
         _check_plot_path(args.plot, args)
     model = PylonModel.from_toml(args.model)
-    tm = _read_checked(args.file, "the pylon model")
+    tm = _analysable(args.file, "the pylon model")
     _check_op(args.op, tm, args.file)
     if args.at:
         f_pitch, f_yaw = args.at
@@ -269,7 +268,7 @@ def cmd_pylon(args) -> int:
         warnings.append(f"{args.file} is stable on the whole diagonal {model.grid.f_min_hz:g}–{model.grid.f_max_hz:g} Hz "
                         "(ω_stab below the map's range, or none)")
     if args.reference:
-        ref_tm = _read_checked(args.reference, "the pylon model")
+        ref_tm = _analysable(args.reference, "the pylon model")
         _check_op(args.op, ref_tm, args.reference)
         ref = find_f_stab(ref_tm, model, args.op)
         out["reference_omega_stab_rad_s"] = finite_or_none(ref.omega_stab_rad_s)
@@ -280,7 +279,7 @@ def cmd_pylon(args) -> int:
             warnings.append(f"no Δω_stab: a vertex lies outside the map's range ({args.reference} or {args.file})")
     overlays = []
     for path in (args.overlay or ()) if args.plot else ():
-        other = read_transfer_matrix(path)
+        other = _analysable(path, "the pylon model")
         _check_op(args.op, other, path)
         overlays.append(stability_map(other, model, args.op))
     for warning in warnings:
@@ -339,7 +338,7 @@ def cmd_aircraft(args) -> int:
     if args.file is None and not args.no_propeller:
         raise InputError("give the transfer-matrix file of the propeller, or --no-propeller for the bare aircraft")
     model = read_aircraft_model(args.model)
-    tm = None if args.no_propeller else _read_checked(args.file, "the aircraft")
+    tm = None if args.no_propeller else _analysable(args.file, "the aircraft")
     if args.speeds is not None:
         speeds = args.speeds
     elif tm is not None:
@@ -440,7 +439,7 @@ def cmd_timedomain(args) -> int:
     pylon = PylonModel.from_toml(args.model)
     transient = TransientSettings(duration_s=args.duration)
     if args.transfer_matrix:
-        tm = _read_checked(args.transfer_matrix, "the time-domain comparison")
+        tm = _analysable(args.transfer_matrix, "the time-domain comparison")
         wanted = (prop.name, prop.variant, args.blades, args.aero)
         found = (tm.propeller, tm.variant, tm.blades, tm.aero_model)
         point = (tm.airspeed_m_s[0], tm.rotor_speed_rad_s[0], tm.density_kg_m3[0])

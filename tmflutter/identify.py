@@ -33,7 +33,7 @@ from .model.mjmodel import CompiledModel, build_model
 from .model.simulate import Trajectory, pulse_trajectory, simulate
 from .model.trim import TrimResult, trim_windmilling
 from .present.progress import Progress
-from .transfer_matrix import TransferMatrix
+from .transfer_matrix import TransferMatrix, comparable_units
 from .units import rad_s_to_rpm
 
 ROTATIONAL_DOFS = (3, 4, 5)
@@ -226,8 +226,7 @@ def identify(cases: Case | Sequence[Case], jobs: int = 1, progress: bool = False
             H_in_b = _transfer(results, job_list, settings, 0.0, settings.linearity_factor)
             H[k] = H_tot - H_in[k]
             H_b = H_tot_b - H_in_b
-            rows = np.array([1.0] * 3 + [1.0 / (2.0 * prop.radius_m)] * 3)
-            cols = np.array([prop.radius_m] * 3 + [1.0] * 3)
+            rows, cols = comparable_units(prop.radius_m)
             lin[k] = linearity_error(H[k] * rows[:, None] * cols, H_b * rows[:, None] * cols)
     finally:
         bar.close()

@@ -206,16 +206,20 @@ def self_check_failures(tm: TransferMatrix) -> list[str]:
     return failed
 
 
+def comparable_units(radius_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales that make H's entries comparable (``H * rows[:, None] * cols``):
+    moments by the diameter, translations by the radius."""
+    return np.array([1.0] * 3 + [1.0 / (2.0 * radius_m)] * 3), np.array([radius_m] * 3 + [1.0] * 3)
+
+
 def response_resolution(tm: TransferMatrix) -> np.ndarray:
     """Per operating point, the aerodynamic response against the inertial one the identification
     removed: max |H| / max |H_inertial| over all frequencies and entries, forces and moments, hub
     translations and rotations scaled to comparable units (by the diameter and the radius).  0 for
     an H that is zero (a pulse below the rounding of the loads, or no air), (n_op,) float."""
-    rows = np.array([1.0] * 3 + [1.0 / (2.0 * tm.radius_m)] * 3)
-    cols = np.array([tm.radius_m] * 3 + [1.0] * 3)
-    scale = rows[:, None] * cols[None, :]
-    aero = np.max(np.abs(tm.H * scale), axis=(1, 2, 3))
-    inertial = np.max(np.abs(tm.H_inertial * scale), axis=(1, 2, 3))
+    rows, cols = comparable_units(tm.radius_m)
+    aero = np.max(np.abs(tm.H * rows[:, None] * cols), axis=(1, 2, 3))
+    inertial = np.max(np.abs(tm.H_inertial * rows[:, None] * cols), axis=(1, 2, 3))
     return np.where(inertial > 0.0, aero / np.where(inertial > 0.0, inertial, 1.0), 0.0)
 
 

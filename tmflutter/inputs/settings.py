@@ -7,7 +7,6 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from ..conventions import AERO_MODELS, BLADE_MODELS  # noqa: F401  (the settings' model choices)
 from ..errors import InputError
 from ..limits import COLLECTIVE_RAD, DURATION_S, LINEARITY_FACTOR, PULSE_AMPLITUDE, TIMESTEP_S, check_range
 from ..units import DEG_TO_RAD
