@@ -6,7 +6,10 @@ Prints one JSON object: the wall time of a sweep over the generic twin turboprop
 (50 modes in the matrices) at 136 airspeeds, without and with the G5 propellers (identified here at
 five airspeeds), and the time of Loads Kernel's p-k (Nastran's formulation) on the same bare
 matrices at N of those speeds (default 6; it needs several seconds per speed), with ours on the
-same N speeds for the per-speed ratio.
+same N speeds for the per-speed ratio.  And the studies' refined sweep (every fifth speed, the grid's
+own speeds only where a damping may cross zero) against the full one on the propeller's study grid
+(1 m/s over the identified range): time, ratio, and the flutter point of each (issue 17: the same
+V_F, cheaper).
 """
 
 from __future__ import annotations
@@ -49,6 +52,9 @@ def main():
     speeds = np.linspace(tm.airspeed_m_s.min(), tm.airspeed_m_s.max(), 136)
     bare, t_bare = timed(lambda: aircraft_flutter(model, speeds))
     coupled, t_coupled = timed(lambda: aircraft_flutter(model, speeds, tm))
+    grid = np.arange(tm.airspeed_m_s.min(), tm.airspeed_m_s.max() + 1e-9, 1.0)  # the studies' grid
+    full, t_full = timed(lambda: aircraft_flutter(model, grid, tm))
+    refined, t_refined = timed(lambda: aircraft_flutter(model, grid, tm, refined=True))
     subset = np.linspace(speeds[0], speeds[-1], args.lk_speeds)
     n = model.n_modes
     K = np.diag(np.where(~model.rigid, model.omega_rad_s**2, 0.0))
@@ -64,9 +70,15 @@ def main():
         "loads_kernel_speeds": args.lk_speeds, "loads_kernel_s": round(t_lk, 3),
         "ours_same_speeds_s": round(t_ours_subset, 3),
         "speedup_per_speed": round((t_lk / args.lk_speeds) / (t_bare / len(speeds)), 1),
-        "targets": {"sweep_max_s": 10.0, "speedup_min": 5.0},
+        "study_sweep": {"airspeeds": len(grid), "full_s": round(t_full, 3), "refined_s": round(t_refined, 3),
+                        "refined_airspeeds_solved": len(refined.sweep.airspeed_m_s),
+                        "ratio": round(t_full / t_refined, 2), "V_F_full_m_s": full.V_F_m_s,
+                        "V_F_refined_m_s": refined.V_F_m_s},
+        "targets": {"sweep_max_s": 10.0, "speedup_min": 5.0, "refined_ratio_min": 2.0},
     }
-    out["targets_met"] = bool(max(t_bare, t_coupled) <= 10.0 and out["speedup_per_speed"] >= 5.0)
+    out["targets_met"] = bool(max(t_bare, t_coupled) <= 10.0 and out["speedup_per_speed"] >= 5.0
+                              and out["study_sweep"]["ratio"] >= 2.0
+                              and abs(refined.V_F_m_s - full.V_F_m_s) <= 1e-9 * full.V_F_m_s)
     print(json.dumps(out, indent=2))
 
 

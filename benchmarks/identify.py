@@ -12,6 +12,8 @@ run (target ≤ 2×); and one rigid operating point at 400 kW of shaft power wit
 (blade-element momentum trim, Pitt–Peters states in every step) against ``unsteady`` at the same
 trim (target ≤ 1.3×).  And one rigid and one elastic operating point with both identification
 methods, interleaved in the same run: full over fast (issue 17 targets ≥ 3× rigid, ≥ 4× elastic).
+Everything but that last block runs the full method (``--method full``), as measured before the fast
+one became the default.
 """
 
 from __future__ import annotations
@@ -126,6 +128,9 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     prop, settings = load_propeller(ROOT / "propeller_models" / "g5.toml")
+    # the figures before "methods" are the full method's (26 runs), as they were measured before
+    # the fast one became the default; "methods" compares the two
+    settings = replace(settings, method="full")
     op = prop.reference
     out = {"benchmark": "identify",
            "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "mujoco": mujoco.__version__}}
@@ -141,6 +146,7 @@ def main() -> None:
         out[blades]["identification_wall_s"] = walls
     out["identification_runs"] = 26
     articulated, art_settings = load_propeller(ROOT / "propeller_models" / "g5_articulated.toml")
+    art_settings = replace(art_settings, method="full")
     walls = {}
     best = {}
     for _ in range(max(2, args.repeat // 2)):  # interleaved: machine noise hits both alike

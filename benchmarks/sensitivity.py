@@ -1,14 +1,20 @@
 """Wall time of the sensitivity study on this machine, by stage, against bare MuJoCo stepping of the
-same simulations measured in the same run.
+same simulations and against the full identification method, both measured in the same run.
 
-    python benchmarks/sensitivity.py [--study paper|quick] [--jobs N] [--dir DIR]
+    python benchmarks/sensitivity.py [--study paper|quick] [--jobs N] [--dir DIR] [--no-full]
 
 Runs the study from an empty cache (in a temporary directory, or DIR if given — then an existing
-cache there is reused and the figures say so) and prints one JSON object: the wall time; the time
-the workers spent in each stage (identification of rigid and of elastic configurations, pylon
-vertex, aircraft p-k sweep) and in writing the outputs; the floor set by bare ``mj_step`` of every
-simulation step of the study spread over the workers (the rate measured here, now) and the ratio
-to it; and the study's results (``sensitivity.csv`` as rows).
+cache there is reused and the figures say so) with the default (fast) identification and prints one
+JSON object: the wall time; the time the workers spent in each stage (identification of rigid and
+of elastic configurations, pylon vertex, aircraft p-k sweep) and in writing the outputs; the floor
+set by bare ``mj_step`` of every step the full method would simulate, spread over the workers;
+and the study's results (``sensitivity.csv`` as rows).
+
+Then the study's two nominal configurations (rigid and elastic) again from an empty cache with
+``--method full``: their identification time per operating point, with the fast run's own per
+blade model, estimates the full study's wall time — the fast wall time plus, per blade model, the
+difference of the two per-operating-point times × the study's operating points / N workers
+(issue 17: fast ≤ 4 min and ≥ 3.5× faster for the paper study with two workers).
 """
 
 from __future__ import annotations
@@ -33,7 +39,8 @@ from tmflutter.study.report import write_outputs  # noqa: E402
 from tmflutter.study.run import run_study  # noqa: E402
 from tmflutter.units import DEG_TO_RAD  # noqa: E402
 
-TARGET_S = 20 * 60.0  # issue 6: the paper study in at most 20 minutes on this 2-core machine
+TARGET_S = 4 * 60.0  # issue 17: the paper study in at most 4 minutes on this 2-core machine (issue 6: 20 min)
+TARGET_RATIO = 3.5  # issue 17: full over fast
 
 
 def bare_rate(prop, settings, blades: str, n: int = 20000) -> tuple[float, float]:
@@ -49,11 +56,43 @@ def bare_rate(prop, settings, blades: str, n: int = 20000) -> tuple[float, float
     return n / best, cm.timestep_s
 
 
+def full_estimate(study, inputs, fast_stats: dict, fast_wall: float, jobs: int) -> dict:
+    """The full method's wall time for ``study``, estimated from its nominal configurations run with
+    ``--method full`` from an empty cache now (see the module's docstring)."""
+    from dataclasses import replace
+    from tmflutter.conventions import BLADE_MODELS
+    nominal = tuple(c for c in study.configurations if c.variant == "nominal" and c.hub is None)
+    counts = {b: sum(len(study.operating_points(inputs.propeller, c)) for c in study.configurations if c.blades == b)
+              for b in BLADE_MODELS}
+    subset = replace(study, configurations=nominal,
+                     settings_overrides={b: dict(study.settings_overrides.get(b, {}), method="full") for b in BLADE_MODELS})
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        sub = run_study(subset, inputs, Path(tmp) / "full", jobs=jobs, progress=True)
+        sub_wall = time.perf_counter() - t0
+    sub_counts = {b: sum(len(subset.operating_points(inputs.propeller, c)) for c in nominal if c.blades == b)
+                  for b in BLADE_MODELS}
+    per_op = {}
+    extra = 0.0
+    for b in BLADE_MODELS:
+        if not counts[b] or not sub_counts[b]:
+            continue
+        t_full = sub.statistics["task_s"][f"identify_{b}"] / sub_counts[b]
+        t_fast = fast_stats["task_s"][f"identify_{b}"] / counts[b]
+        per_op[b] = {"full_s": round(t_full, 3), "fast_s": round(t_fast, 3), "ratio": round(t_full / t_fast, 2)}
+        extra += counts[b] * (t_full - t_fast) / jobs
+    estimate = fast_wall + extra
+    return {"measured_configurations": [c.name for c in nominal], "measured_wall_s": round(sub_wall, 1),
+            "identification_worker_s_per_operating_point": per_op, "operating_points": counts,
+            "estimated_wall_s": round(estimate, 1), "ratio": round(estimate / fast_wall, 2)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--study", choices=("paper", "quick"), default="paper")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--dir", help="study directory (default: a new temporary one)")
+    parser.add_argument("--no-full", action="store_true", help="skip the full-method estimate")
     args = parser.parse_args()
     inputs = StudyInputs.from_files("g5", pylon="pylon", aircraft="generic_turboprop")
     prop = inputs.propeller
@@ -61,7 +100,7 @@ def main() -> None:
 
     # the floor: every pulse/reference run of the study stepped by bare MuJoCo, spread over the workers
     rates = {b: bare_rate(prop, inputs.settings, b) for b in ("rigid", "elastic")}
-    runs_per_op = 26  # with and without air: a reference and six DOFs at two amplitudes
+    runs_per_op = 26  # the full method: with and without air, a reference and six DOFs at two amplitudes
     floor_s = 0.0
     for config in study.configurations:
         settings = study.settings(inputs.settings, config.blades)
@@ -84,6 +123,7 @@ def main() -> None:
         csv_rows = table.to_csv().splitlines()
     st = table.statistics
     wall = t2 - t0
+    full = None if args.no_full else full_estimate(study, inputs, st, wall, args.jobs)
     result = {
         "benchmark": "sensitivity",
         "study": study.name,
@@ -100,8 +140,11 @@ def main() -> None:
         "study_s": round(t1 - t0, 1),
         "write_outputs_s": round(t2 - t1, 1),
         "baseline": {"bare_mujoco_steps_per_s": {b: round(r) for b, (r, _) in rates.items()},
-                     "bare_stepping_floor_s": round(floor_s, 1),
+                     "bare_stepping_floor_full_method_s": round(floor_s, 1),
                      "wall_over_floor": round(wall / floor_s, 2)},
+        "full_method": full,
+        "within_ratio_target": (bool(full["ratio"] >= TARGET_RATIO) if full and study.name == "paper"
+                                and not st["identifications_reused"] else None),
         "failures": table.failures,
         "sensitivity_csv": [row.split(",") for row in csv_rows],
     }

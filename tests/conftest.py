@@ -4,13 +4,14 @@ from pathlib import Path
 
 import pytest
 
-from support import G5, ROOT, VARIANTS, cases
+from support import G5, ROOT, VARIANTS, cases, checked
 
 
 @pytest.fixture(scope="session")
 def g5():
+    """G5 and its settings: the default (fast) method with the isotropy measured."""
     from tmflutter.inputs.propeller import load_propeller
-    return load_propeller(G5)
+    return checked(load_propeller(G5))
 
 
 @pytest.fixture(scope="session")

@@ -12,7 +12,7 @@ from tmflutter.identify import identify
 from tmflutter.model.strip_theory import strip_theory_derivatives
 from tmflutter.model.trim import trim_rotor
 
-from support import case, cases
+from support import case, cases, checked
 from support import independent_strip_theory
 
 
@@ -187,7 +187,7 @@ def test_three_bladed_rotor_at_low_airspeed_matches_direct_strip_theory():
     linearity check."""
     from tmflutter.identify import mirrored_pulses
     from tmflutter.inputs.propeller import load_propeller
-    prop, settings = load_propeller("x3")
+    prop, settings = checked(load_propeller("x3"))
     assert mirrored_pulses(prop)
     op = replace(prop.reference, airspeed_m_s=0.25 * prop.reference.airspeed_m_s)
     tm = identify(cases(prop, settings, "rigid", "quasi-steady", [op]))

@@ -75,7 +75,13 @@ def test_the_two_methods_never_share_a_cache_entry(tmp_path):
     assert "method = fast" in (tmp_path / "report.md").read_text()
     prop, settings = load_propeller("g5")
     case = Case(prop, prop.reference, "rigid", "unsteady", settings)
-    assert inputs_digest(case) != inputs_digest(replace(case, settings=replace(settings, method="fast")))
+    digests = {m: inputs_digest(replace(case, settings=replace(settings, method=m))) for m in ("full", "fast")}
+    assert digests["full"] != digests["fast"]
+    assert settings.method == "fast" and inputs_digest(case) == digests["fast"]  # the default
+    # the isotropy check makes another file (its isotropy error measured), but not for the full method
+    checked = replace(settings, isotropy_check=True)
+    assert inputs_digest(replace(case, settings=checked)) not in digests.values()
+    assert inputs_digest(replace(case, settings=replace(checked, method="full"))) == digests["full"]
 
 
 def test_the_isotropy_shortcut_is_refused_where_it_does_not_hold(monkeypatch):
@@ -93,3 +99,81 @@ def test_the_isotropy_shortcut_is_refused_where_it_does_not_hold(monkeypatch):
     ident.identify(Case(prop, prop.reference, "rigid", "quasi-steady", fast))
     ident.identify(Case(prop, prop.reference, "rigid", "quasi-steady", replace(fast, method="full")))
     assert seen == [5]
+
+
+@pytest.mark.slow
+def test_paper_configurations_fast_against_full(tmp_path):
+    """Acceptance 1 on the paper study's hardest configurations (the elastic EI_oop + and GJ + rows
+    moved most at shorter records) and one rigid one, each run through the study by both methods
+    from empty caches: ω_stab within 0.05 %, V_F within 0.1 m/s, every pitch derivative within
+    0.2 % of the largest of its group, H within 0.5 % (of its largest entry per operating point)
+    on 0–20 Hz.  The whole 38-row table is in the issue's note."""
+    from tmflutter.conventions import BLADE_MODELS
+    from tmflutter.derivatives import PITCH_DERIVATIVES
+    from tmflutter.io.hdf5 import read_transfer_matrix
+    from tmflutter.study.definition import Study, StudyInputs
+    from tmflutter.study.run import run_study
+    inputs = StudyInputs.from_files("g5", pylon="pylon", aircraft="generic_turboprop")
+    paper = Study.named("paper", inputs.variants)
+    wanted = {("nominal", "elastic"), ("EIoop_plus", "elastic"), ("GJ_plus", "elastic"), ("CMa_const_plus", "rigid")}
+    chosen = tuple(c for c in paper.configurations if (c.variant, c.blades) in wanted)
+    assert len(chosen) == len(wanted)
+    tables = {}
+    for method in ("full", "fast"):
+        study = replace(paper, configurations=chosen, settings_overrides={b: {"method": method} for b in BLADE_MODELS})
+        tables[method] = run_study(study, inputs, tmp_path / method, jobs=2)
+    rows = {m: {(r.result.variant, r.result.blades): r.result for r in t.rows} for m, t in tables.items()}
+    groups = (PITCH_DERIVATIVES[:4], PITCH_DERIVATIVES[4:])
+    for key in wanted:
+        full, fast = rows["full"][key], rows["fast"][key]
+        assert fast.omega_stab_rad_s == pytest.approx(full.omega_stab_rad_s, rel=5e-4), key
+        assert abs(fast.V_F_m_s - full.V_F_m_s) <= 0.1, key
+        for group in groups:
+            big = max(abs(full.derivatives[n]) for n in group)
+            for n in group:
+                assert abs(fast.derivatives[n] - full.derivatives[n]) <= 2e-3 * big, (key, n)
+        name = f"{key[0]}-{key[1]}"
+        H = {m: read_transfer_matrix(tmp_path / m / "transfer_matrices" / f"{name}.h5") for m in ("full", "fast")}
+        band = H["full"].omega_rad_s <= 2 * math.pi * 20.0 + 1e-9
+        for k in range(H["full"].n_operating_points):
+            ref = H["full"].H[k][band]
+            assert np.max(np.abs(H["fast"].H[k][band] - ref)) <= 5e-3 * np.max(np.abs(ref)), (key, k)
+    assert np.isfinite(rows["fast"][("nominal", "elastic")].isotropy_error)  # the nominal's six-DOF check
+    assert math.isnan(rows["fast"][("EIoop_plus", "elastic")].isotropy_error)
+
+
+def test_a_mode_above_the_decimated_rate_is_not_aliased_into_the_tail():
+    """A stiff flap hinge rings at ~700 Hz, above the Nyquist rate of the tail fit's decimated
+    samples (window of 0.3 s at 2e-4 s, decimated fivefold: 500 Hz): the fit is checked against
+    every sample and refitted at a finer rate, so the tail still equals the brute-force transform."""
+    dt, n_long = 2e-4, 60_000
+    t = np.arange(n_long) * dt
+    poles = [(-3.0 + 2j * math.pi * 4.0, 1.0), (-40.0 + 2j * math.pi * 712.0, 0.8), (-20.0 + 0j, 0.2)]
+    y = sum(a * np.exp(p * t).real for p, a in poles)
+    signal = np.column_stack([y, 0.5 * y, np.zeros_like(y), y, -y, 0.1 * y])
+    omega = 2 * math.pi * np.arange(0.0, 20.25, 0.25)
+    kernel = np.exp(-1j * np.outer(omega, t))
+    exact = kernel @ signal
+    n = 1500
+    cut = kernel[:, :n] @ signal[:n] + modal_tail(signal[:n], dt, omega, 0.02)
+    assert np.max(np.abs(cut - exact)) <= 1e-9 * np.max(np.abs(exact))
+
+
+def test_an_operating_point_whose_tail_does_not_fit_falls_back_to_the_full_method(monkeypatch):
+    """Where a response tail does not fit decaying modes the operating point is identified by the
+    full method: the same H as ``--method full`` to the bit, its isotropy measured, and the file
+    says so."""
+    import tmflutter.identify as ident
+    prop, settings = load_propeller("g5")
+    settings = replace(settings, record_s=0.5, df_hz=0.5)
+    case = Case(prop, prop.reference, "rigid", "unsteady", settings)
+    full = identify(replace(case, settings=replace(settings, method="full")))
+
+    def no_fit(*args, **kwargs):
+        raise ident.TailFitError("a stand-in for a tail that does not fit")
+
+    monkeypatch.setattr(ident, "modal_tail", no_fit)
+    tm = identify(case)
+    assert np.array_equal(tm.H, full.H) and np.array_equal(tm.linearity_error, full.linearity_error)
+    assert tm.isotropy_error[0] == full.isotropy_error[0]
+    assert "full method at V = 142 m/s (a stand-in" in tm.settings["fast_fallback"]

@@ -1,15 +1,22 @@
 """No behaviour change from a change of the code's shape: the files of a G5 identification (rigid
-and elastic blades) and the quick study's CSV equal those the code wrote before the package was
+and elastic blades, the full method that made them) equal those the code wrote before the package was
 split into sub-packages (tests/reference/README.md) — to the last bit, or to 1e-12 where the order of
-a summation may differ between machines."""
+a summation may differ between machines; and the quick study's CSV (the README's main job, since
+issue 17 made by the fast method) agrees with the full method's reference within issue 17's
+tolerances."""
+
+import csv
+from dataclasses import replace
 
 import h5py
 import numpy as np
 import pytest
 
+from tmflutter.derivatives import PITCH_DERIVATIVES
+from tmflutter.identify import identify
 from tmflutter.io.hdf5 import write_transfer_matrix
 
-from support import REFERENCE, assert_same_csv
+from support import REFERENCE, cases
 
 RTOL = 1e-12
 # Elastic blades: a fresh process reproduces the reference to the bit (also with other heap states
@@ -30,15 +37,6 @@ ELASTIC_ATOL = 1e-9
 # another order — which moved the isotropy error (7.96e-11) by 5.4e-16.  Compared to 1e-12 absolute
 # (they are dimensionless; the limits they are checked against are 1e-2).
 CHECKS_ATOL = 1e-12
-# The quick study's CSV: with the dependencies of 2026-12-17 (mujoco 4.1.0, numpy 2.3.5, scipy 1.17.1)
-# the same code that wrote the reference (and this session's, whose CSV equals the previous commit's to
-# the bit here) differs from it by up to 2.4e-10 relative in the elastic derivatives, 5e-11 in V_F,
-# 1e-8 m/s in ΔV_F (1.01e-8 in another run: the elastic results move at that level between process
-# states) and 1.5e-9 absolute in the elastic isotropy check (a rounding-level difference); rigid rows
-# by < 1e-15 absolute.  Compared to 1e-9 relative or 2e-7 absolute: ΔV_F is the difference of two V_F
-# near 160 m/s, each held to 1e-9, i.e. 1.6e-7 m/s.
-CSV_RTOL = 1e-9
-CSV_ATOL = 2e-7
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 # The reference files are schema version 1; version 2 (SPEC §10) adds the trim kind and target,
@@ -71,10 +69,12 @@ def _assert_same(value, reference, what, rtol=RTOL, atol=0.0):
         assert np.array_equal(a, b), what
 
 
-@pytest.mark.parametrize("blades, fixture", [("rigid", "g5_unsteady"), ("elastic", "g5_elastic")])
-def test_identification_file_equals_the_reference(blades, fixture, request, tmp_path):
+@pytest.mark.parametrize("blades", ["rigid", "elastic"])
+def test_identification_file_equals_the_reference(blades, g5, tmp_path):
+    prop, settings = g5
+    full = replace(settings, method="full", isotropy_check=False)
     path = tmp_path / f"g5_{blades}.h5"
-    write_transfer_matrix(path, request.getfixturevalue(fixture))
+    write_transfer_matrix(path, identify(cases(prop, full, blades, "unsteady"), jobs=2 if blades == "elastic" else 1))
     new, old = _contents(path), _contents(REFERENCE / f"g5_{blades}_unsteady.h5")
     assert set(new) == set(old) | set(VERSION_2_ADDITIONS)
     assert new["@schema_version"] == 2 and old["@schema_version"] == 1
@@ -89,8 +89,28 @@ def test_identification_file_equals_the_reference(blades, fixture, request, tmp_
             _assert_same(new[key], old[key], key, RTOL_ELASTIC, ELASTIC_ATOL)
 
 
-def test_quick_study_csv_equals_the_reference(quick_study_dir):
+def test_quick_study_csv_agrees_with_the_full_methods_reference(quick_study_dir):
+    """The main job's CSV (fast method) against the reference the full method wrote: the same rows,
+    whirl directions and flutter modes; ω_stab within 0.05 %, V_F within 0.1 m/s, every pitch
+    derivative within 0.2 % of the largest of its group (issue 17's acceptance 1), their changes
+    against the nominal within twice that, the trimmed collective to 1e-6°."""
     out, proc = quick_study_dir
     assert proc.returncode == 0, proc.stderr
-    assert_same_csv((out / "sensitivity.csv").read_text(), (REFERENCE / "sensitivity_quick.csv").read_text(),
-                    rel=CSV_RTOL, abs_=CSV_ATOL)
+    new = list(csv.DictReader((out / "sensitivity.csv").read_text().splitlines()))
+    old = list(csv.DictReader((REFERENCE / "sensitivity_quick.csv").read_text().splitlines()))
+    assert [(r["variant"], r["blades"]) for r in new] == [(r["variant"], r["blades"]) for r in old]
+    groups = (PITCH_DERIVATIVES[:4], PITCH_DERIVATIVES[4:])
+    for a, b in zip(new, old):
+        key = (b["variant"], b["blades"])
+        for text in ("critical_whirl", "flutter_mode", "status"):
+            assert a[text] == b[text], (key, text)
+        w = float(b["omega_stab_rad_s"])
+        assert abs(float(a["omega_stab_rad_s"]) - w) <= 5e-4 * w, key
+        assert abs(float(a["d_omega_stab"]) - float(b["d_omega_stab"])) <= 1e-3, key  # relative changes
+        assert abs(float(a["V_F_m_s"]) - float(b["V_F_m_s"])) <= 0.1, key
+        assert abs(float(a["dV_F_m_s"]) - float(b["dV_F_m_s"])) <= 0.2, key
+        assert abs(float(a["collective_deg"]) - float(b["collective_deg"])) <= 1e-6, key
+        for group in groups:
+            big = max(abs(float(b[n])) for n in group)
+            for n in group:
+                assert abs(float(a[n]) - float(b[n])) <= 2e-3 * big, (key, n)

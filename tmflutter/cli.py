@@ -122,6 +122,8 @@ def cmd_identify(args) -> int:
     cases = _load_cases(args)
     if args.method is not None:
         cases = [replace(c, settings=replace(c.settings, method=args.method)) for c in cases]
+    if args.check_isotropy:  # (the full method always measures it)
+        cases = [replace(c, settings=replace(c.settings, isotropy_check=True)) for c in cases]
     from .model.trim import trim_rotor
     for warning in check_operating_points(cases):
         _err(f"tmflutter: warning: {warning}")
@@ -134,7 +136,9 @@ def cmd_identify(args) -> int:
     for k in range(tm.n_operating_points):
         _err(f"V = {tm.airspeed_m_s[k]:7.4g} m/s: collective {tm.collective_rad[k] / DEG_TO_RAD:8.4f} deg, "
              f"thrust {tm.thrust_N[k]:9.4g} N, torque {tm.torque_Nm[k]:9.3g} N m | "
-             f"linearity {100 * tm.linearity_error[k]:.3f} %, isotropy {100 * tm.isotropy_error[k]:.3f} %")
+             f"linearity {100 * tm.linearity_error[k]:.3f} %, isotropy "
+             + (f"{100 * tm.isotropy_error[k]:.3f} %" if math.isfinite(tm.isotropy_error[k])
+                else "not measured (fast method; --check-isotropy measures it)"))
     _err(tm.derivatives().table())
     _err(f"wrote {args.output}")
     failed = self_check_failures(tm)
@@ -158,6 +162,7 @@ def _analysable(path, what: str = "an analysis"):
 
 
 def cmd_derivatives(args) -> int:
+    from .conventions import finite_or_none
     from .derivatives import FIT_TOLERANCE, fit_error
     from .io.hdf5 import read_transfer_matrix
     from .transfer_matrix import self_check_failures
@@ -178,7 +183,7 @@ def cmd_derivatives(args) -> int:
     miss = fit_error(tm, d)
     out.update({"propeller": tm.propeller, "variant": tm.variant, "blades": tm.blades, "aero_model": tm.aero_model,
                 "checks": {"linearity_error": tm.linearity_error.tolist(),
-                           "isotropy_error": tm.isotropy_error.tolist(), "fit_error": miss.tolist(),
+                           "isotropy_error": [finite_or_none(v) for v in tm.isotropy_error], "fit_error": miss.tolist(),
                            "fit_tolerance": FIT_TOLERANCE}})
     _finish(args, out, (lambda: tm.plot(op=op)) if args.plot else None)
     if not args.json:
@@ -831,7 +836,7 @@ def _add_aero(p: argparse.ArgumentParser) -> None:
 def _add_method(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=("full", "fast"), help="identification method: full (six DOFs, two "
                    "amplitudes, the file's record; the reference) or fast (four DOFs and the rotor's isotropy, "
-                   "short records with a fitted modal tail) (default: the propeller file's, full)")
+                   "short records with a fitted modal tail) (default: the propeller file's, fast)")
 
 
 def _add_trim(p: argparse.ArgumentParser) -> None:
@@ -858,6 +863,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_trim(p)
     p.add_argument("--timestep", type=_positive_float, help="simulation time step [s] (default: from the file)")
     _add_method(p)
+    p.add_argument("--check-isotropy", action="store_true", help="fast method: pulse z and ψ too and measure the "
+                   "isotropy error (H still takes those columns from the isotropy; the full method always does)")
     p.add_argument("--jobs", type=_jobs, default=1, help="worker processes for the pulse runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("-o", "--output", required=True, help="output HDF5 file")

@@ -25,12 +25,13 @@ import numpy as np
 from . import __version__
 from .conventions import DOF_NAMES
 from .derivatives import fit_derivatives, isotropy_error
-from .errors import InputError
+from .errors import InputError, SimulationError
 from .inputs.case import Case
 from .inputs.propeller import Airfoil, Hub, OperatingPoint, Propeller
 from .inputs.settings import IdentificationSettings
 from .model.inflow import SteadyInflow
 from .model.mjmodel import CompiledModel, build_model
+from .model.modal_fit import ModalFit, matrix_pencil
 from .model.simulate import Trajectory, pulse_trajectory, simulate
 from .model.trim import TrimResult, initial_collective, trim_rotor
 from .present.progress import Progress
@@ -47,9 +48,17 @@ MAX_SPIN_PER_STEP_RAD = 0.06
 ARMATURE_SHARE = 1e-5
 
 
-def _frequency_kernel(time_s: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """exp(−iωt) on (n_freq, n_t): the DTFT evaluated at the base frequencies."""
-    return np.exp(-1j * np.outer(omega, time_s))
+def _frequency_kernel(n_steps: int, dt: float, omega: np.ndarray) -> np.ndarray:
+    """exp(−iωt) on (n_freq, n_steps) at t = k dt: the DTFT evaluated at the base frequencies
+    (one per record length, step and frequency list: every run of an operating point shares it)."""
+    return _kernel_cached(n_steps, dt, tuple(float(w) for w in omega))
+
+
+@lru_cache(maxsize=4)
+def _kernel_cached(n_steps: int, dt: float, omega: tuple[float, ...]) -> np.ndarray:
+    kern = np.exp(-1j * np.outer(np.array(omega), np.arange(n_steps) * dt))
+    kern.setflags(write=False)
+    return kern
 
 
 @dataclass(frozen=True)
@@ -72,11 +81,13 @@ class RunJob:
     blade_qpos: tuple[float, ...] = ()
     locked_hub: tuple[float, ...] | None = None
     inflow: SteadyInflow | None = None
+    record_s: float | None = None  # a shorter record than the case's (the fast method)
 
     @property
     def n_steps(self) -> int:
         s = self.case.settings
-        return int(round((s.lead_s + s.record_s) / self.case.timestep_s))
+        record = s.record_s if self.record_s is None else min(s.record_s, self.record_s)
+        return int(round((s.lead_s + record) / self.case.timestep_s))
 
     def trajectory(self) -> Trajectory:
         s = self.case.settings
@@ -139,15 +150,27 @@ def pulse_factors(case: Case) -> tuple[float, float]:
 
 # The fast method (issue 17).  An isotropic rotor's z and ψ columns are its y and θ ones turned by
 # 90° about the spin axis (G5 rigid and elastic: 1e-9 of the measured ones); the second amplitude
-# only for θ, the column the whirl lives on; and a record cut at FAST_RECORD_S with the rest of each
+# only for y and θ (one per amplitude setting), on cut records; and a record cut at FAST_RECORD_S with the rest of each
 # response carried to infinity by the decaying modes a matrix pencil fits to its last part — the
 # DTFT of a sum of decaying exponentials is a geometric series.  Measured against 1 s records
 # (the θ column on 0–20 Hz): G5 elastic 7.5e-6 at 0.3 s (truncated: 8e-3), 6.6e-7 at 0.4 s; the
-# articulated G5 2.7e-8 and X3 elastic 3.4e-11 at 0.4 s.
-FAST_RECORD_S = 0.3
+# articulated G5 2.7e-8 and X3 elastic 3.4e-11 at 0.4 s.  Over the paper study's 38 configurations
+# rigid blades give the full method's ω_stab and V_F at 0.3 s to the digits shown; elastic ones at
+# 0.3 s reach 0.09 % of ω_stab (EI_oop +), at 0.4 s 0.024 %: elastic records are 0.4 s.
+FAST_RECORD_S = {"rigid": 0.3, "elastic": 0.4}
 FAST_DOFS = (0, 1, 3, 4)
-FAST = ("z and psi columns from the rotor's isotropy, linearity on theta only, records of at most "
-        f"{FAST_RECORD_S:g} s with a fitted modal tail")
+# Without air the rotor is rigid and locked on its prescribed hub: its loads are exactly the
+# reference run's once the pulse has ended (G5, articulated, X3, rigid and elastic: 0.0), so the
+# fast method's runs without air end NO_AIR_AFTER_PULSE_S after the pulse (checked in every run).
+NO_AIR_AFTER_PULSE_S = 0.004
+# The linearity check compares the two amplitudes' transforms over the same record; the DTFT of a
+# cut record is linear in the response, so a cut record checks linearity as well as a whole one.
+# The fast method's second-amplitude runs — y and θ, one per amplitude setting (translation and
+# rotation) — end LINEARITY_RECORD_S after the lead.
+LINEARITY_RECORD_S = 0.15
+LINEARITY_DOFS = (1, 4)
+FAST = ("z and psi columns from the rotor's isotropy, linearity on y and theta only (cut records), records of at most "
+        + ", ".join(f"{t:g} s ({b} blades)" for b, t in FAST_RECORD_S.items()) + " with a fitted modal tail")
 TAIL_ORDER = 32
 TAIL_SAMPLES = 300
 TAIL_RESIDUAL = 2e-2
@@ -165,30 +188,34 @@ def check_fast(prop: Propeller) -> None:
 
 
 def fast_case(case: Case) -> Case:
-    """The case at the fast method's record length."""
+    """The case at the fast method's record length for its blade model."""
     s = case.settings
-    return replace(case, settings=replace(s, record_s=min(s.record_s, FAST_RECORD_S)))
+    return replace(case, settings=replace(s, record_s=min(s.record_s, FAST_RECORD_S[case.blades])))
 
 
 def _jobs_for(case: Case, trim: TrimResult) -> list[RunJob]:
     """Per density (with air, then without): a reference run and a pulse in each DOF at the two
-    amplitudes (the fast method: x, y, φ, θ, and θ again at the second).  All runs of an operating
+    amplitudes (the fast method: x, y, φ, θ, and y and θ again at the second on cut records).  All runs of an operating
     point share the time step of the blade model."""
     jobs = []
     settings = case.settings
     fast = settings.method == "fast"
     locked = hub_angles(case, trim) if case.propeller.hub.flapping else None
+    no_air_record = settings.pulse_width_s + NO_AIR_AFTER_PULSE_S if fast else None
     for density, model, qpos, lock in ((case.operating_point.density_kg_m3, case.blades, tuple(trim.blade_qpos), None),
                                        (0.0, "rigid", (), locked)):
         base = RunJob(case, trim.collective_rad, model, None, 0.0, density, qpos, lock,
-                      trim.inflow if density > 0.0 else None)
+                      trim.inflow if density > 0.0 else None, None if density > 0.0 else no_air_record)
         jobs.append(base)
         first, second = pulse_factors(case)
         for factor in (first, second):
-            for dof in (FAST_DOFS if fast else range(6)):
-                if fast and factor == second and second > 0.0 and dof != 4:
-                    continue  # the linearity check of the fast method: θ only
-                jobs.append(replace(base, dof=dof, amplitude=factor * pulse_amplitude(settings, dof)))
+            for dof in (FAST_DOFS if fast and not settings.isotropy_check else range(6)):
+                job = replace(base, dof=dof, amplitude=factor * pulse_amplitude(settings, dof))
+                if fast and factor == second and second > 0.0:
+                    if dof not in LINEARITY_DOFS:
+                        continue  # the linearity check of the fast method: y and θ, on cut records
+                    job = replace(job, record_s=min(LINEARITY_RECORD_S, base.record_s or LINEARITY_RECORD_S))
+                jobs.append(job)
     return jobs
 
 
@@ -238,16 +265,19 @@ def _identify_runs(case: Case, trim: TrimResult, executor, bar,
     def part(rho):  # H of the runs at one density: the odd part of a mirrored pair
         H_a = _transfer(results, job_list, settings, rho, first)
         H = 0.5 * (H_a + _transfer(results, job_list, settings, rho, second)) if second < 0.0 else H_a
-        return with_isotropic_columns(H) if fast else H
+        # the isotropy check keeps the measured z and ψ columns until identify() has compared them
+        return with_isotropic_columns(H) if fast and not settings.isotropy_check else H
 
     if inertial is not None:
         return part(density) - inertial, inertial, None, None
     H_in = part(0.0)
-    H_a, H_b = ((_transfer(results, job_list, settings, density, f) - _transfer(results, job_list, settings, 0.0, f))
+    # the fast method checks linearity on y and θ alone, both amplitudes cut to the second's record
+    cut = next((j.n_steps for j in job_list if j.density_kg_m3 > 0.0 and j.record_s is not None), None)
+    H_a, H_b = ((_transfer(results, job_list, settings, density, f, cut) - _transfer(results, job_list, settings, 0.0, f, cut))
                 for f in (first, second))
-    if fast and second > 0.0:  # the fast method checks linearity on θ alone
+    if fast and second > 0.0:
         keep = np.zeros(6, bool)
-        keep[4] = True
+        keep[list(LINEARITY_DOFS)] = True
         H_a = np.where(keep, H_a, 0.0)
     return part(density) - H_in, H_in, H_a, H_b
 
@@ -267,33 +297,53 @@ def hub_angles(case: Case, trim: TrimResult) -> tuple[float, ...]:
     return tuple(float(q) for q, kind in zip(trim.blade_qpos, cm.blade_kind) if kind in ("flap", "gimbal"))
 
 
-def _transfer(loads: dict, jobs: list[RunJob], settings: IdentificationSettings, density: float, factor: float):
+def _transfer(loads: dict, jobs: list[RunJob], settings: IdentificationSettings, density: float, factor: float,
+              cut: int | None = None):
+    """H from the runs at one density and pulse amplitude.  Each run is transformed over its own
+    record (the fast method's are cut and carry a fitted tail), or over its first ``cut`` steps
+    alone, without a tail (the linearity check)."""
     ref_index = next(i for i, j in enumerate(jobs) if j.dof is None and j.density_kg_m3 == density)
     ref = loads[ref_index]
-    t = np.arange(jobs[ref_index].n_steps) * jobs[ref_index].case.timestep_s
-    kern = _frequency_kernel(t, settings.omega_rad_s)
+    dt = jobs[ref_index].case.timestep_s
     H = np.zeros((len(settings.omega_rad_s), 6, 6), complex)
     for i, job in enumerate(jobs):
         if job.dof is None or job.density_kg_m3 != density:
             continue
         if not math.isclose(job.amplitude, factor * pulse_amplitude(settings, job.dof)):
             continue
-        x_hat = kern @ job.trajectory().position[:, job.dof]
-        response = loads[i] - ref
+        n = job.n_steps if cut is None else min(cut, job.n_steps)
+        kern = _frequency_kernel(n, dt, settings.omega_rad_s)
+        x_hat = kern @ job.trajectory().position[:n, job.dof]
+        response = loads[i][:n] - ref[:n]
         f_hat = kern @ response
-        if settings.method == "fast":
-            f_hat = f_hat + modal_tail(response, job.case.timestep_s, settings.omega_rad_s,
-                                       settings.lead_s + settings.pulse_width_s)
+        if settings.method == "fast" and density == 0.0:
+            _check_died_out(response, job)
+        elif settings.method == "fast" and cut is None:
+            f_hat = f_hat + modal_tail(response, dt, settings.omega_rad_s, settings.lead_s + settings.pulse_width_s)
         H[:, :, job.dof] = f_hat / x_hat[:, None]
     return H
+
+
+def _check_died_out(response: np.ndarray, job: RunJob) -> None:
+    """A fast run without air is cut just after its pulse: its loads must by then be the
+    reference's (a rigid, locked rotor on a still hub), or the cut would lose part of H."""
+    peak = np.max(np.abs(response))
+    if np.max(np.abs(response[-2:])) > 1e-12 * peak:
+        raise TailFitError(f"the {DOF_NAMES[job.dof]} pulse run without air still responds after its pulse "
+                           f"({np.max(np.abs(response[-2:])) / peak:.1e} of its peak), which its cut record assumes "
+                           "it does not")
+
+
+class TailFitError(SimulationError):
+    """A fast run's response tail does not fit decaying modes: its operating point is identified by
+    the full method instead (the file records it)."""
 
 
 def modal_tail(response: np.ndarray, dt: float, omega: np.ndarray, pulse_end_s: float) -> np.ndarray:
     """The DTFT (n_freq, 6) of a free response's continuation past its record: decaying modes fitted
     (matrix pencil) to the record after the pulse, each summed to infinity as a geometric series.
-    A response that has died out has no tail; one that does not fit decaying modes is refused."""
-    from .errors import SimulationError
-    from .model.modal_fit import matrix_pencil
+    A response that has died out has no tail; one that does not fit decaying modes raises
+    ``TailFitError`` (its operating point then falls back to the full method)."""
     n = len(response)
     start = int(math.ceil((pulse_end_s + 0.01) / dt))
     window = response[start:]
@@ -303,15 +353,24 @@ def modal_tail(response: np.ndarray, dt: float, omega: np.ndarray, pulse_end_s: 
     active = np.max(np.abs(window), axis=0, initial=0.0) > TAIL_FLOOR * np.max(peak, initial=0.0)
     if window.shape[0] < 3 * TAIL_ORDER or not np.any(active):
         return out
+    # decimated for speed, unless the decimated samples alias a mode the full-rate record shows (a
+    # stiff flap hinge rings at ~700 Hz): the fit must reproduce every sample of the window
     dec = max(1, window.shape[0] // TAIL_SAMPLES)
-    seg = window[::dec][:, active]
-    fit = matrix_pencil(seg.T, dt * dec, TAIL_ORDER)
-    # a pole that does not decay but carries no energy is the fit's rounding; one that carries some
-    # would make the tail infinite: the record is too short or the response is not free
-    lasting = fit.p.real >= 0.0
-    if fit.residual > TAIL_RESIDUAL or np.any(fit.energy[lasting] > TAIL_FLOOR):
-        raise SimulationError(f"the fast identification's response tail is not a sum of decaying modes (fit "
-                              f"residual {fit.residual:.1e}): use --method full")
+    while True:
+        fit = matrix_pencil(window[::dec][:, active].T, dt * dec, TAIL_ORDER)
+        # a pole that does not decay but carries no energy is the fit's rounding; one that carries
+        # some would make the tail infinite: the record is too short or the response is not free
+        lasting = fit.p.real >= 0.0
+        kept = ModalFit(fit.p[~lasting], fit.residues[:, ~lasting], fit.energy[~lasting], fit.residual)
+        seen = window[:, active].T
+        miss = kept.reconstruct(np.arange(window.shape[0]) * dt) - seen
+        residual = float(np.sqrt(np.mean(miss**2) / max(np.mean(seen**2), 1e-300)))
+        if (residual <= TAIL_RESIDUAL and not np.any(fit.energy[lasting] > TAIL_FLOOR)) or dec == 1:
+            break
+        dec = max(1, dec // 4)
+    if residual > TAIL_RESIDUAL or np.any(fit.energy[lasting] > TAIL_FLOOR):
+        raise TailFitError(f"the response after the cut record is not a sum of decaying modes: fit residual "
+                           f"{residual:.1e}, lasting energy {np.max(fit.energy[lasting], initial=0.0):.1e}")
     # the fit's sample k is step start + dec·k, so a pole's term at step m is R e^{p (m − start) dt}
     phase = np.exp(-1j * omega * dt)
     tail = np.zeros((len(omega), int(np.sum(active))), complex)
@@ -364,7 +423,7 @@ def inputs_digest(cases: Case | Sequence[Case]) -> str:
     points = [_without_defaults(asdict(c.operating_point), OperatingPoint, ("trim", "trim_target")) for c in cases]
     payload = {"propeller": propeller, "operating_points": points,
                "blades": first.blades, "aero_model": first.aero_model,
-               "settings": _without_defaults(asdict(first.settings), IdentificationSettings, ("method",)),
+               "settings": _settings_payload(first.settings),
                "software_version": __version__}
     text = json.dumps(payload, sort_keys=True, default=float)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -376,6 +435,18 @@ def _trim_kind(ops) -> str:
     if len(kinds) != 1:
         raise InputError(f"one identification holds one trim kind, got {', '.join(sorted(kinds))}")
     return kinds.pop()
+
+
+def _settings_payload(settings: IdentificationSettings) -> dict:
+    """The settings as the digest and the file hold them: without the method when it is ``full``
+    (the files and caches made before there was a choice are full-method ones), with it otherwise —
+    whichever method is the default, the two never share a digest."""
+    d = asdict(settings)
+    if d["method"] == "full":
+        del d["method"]
+    if not d["isotropy_check"] or settings.method == "full":  # the full method always measures it
+        del d["isotropy_check"]
+    return d
 
 
 def _without_defaults(d: dict, cls, names: tuple[str, ...]) -> dict:
@@ -420,27 +491,30 @@ def identify(cases: Case | Sequence[Case], jobs: int = 1, progress: bool = False
     mirrored = mirrored_pulses(prop)
     # per density a reference and six DOFs at two amplitudes; a flapping hub's half step: 7 with air
     # (13 with mirrored pulses); the fast method pulses four DOFs (θ twice, or each twice if mirrored)
-    per_density = (1 + (8 if mirrored else 5)) if settings.method == "fast" else 13
-    first_amplitude = (1 + (8 if mirrored else 4)) if settings.method == "fast" else (13 if mirrored else 7)
+    pulsed = 6 if settings.isotropy_check else len(FAST_DOFS)  # (the fast method's)
+    per_density = (1 + (2 * pulsed if mirrored else pulsed + len(LINEARITY_DOFS))) if settings.method == "fast" else 13
+    first_amplitude = (1 + (2 * pulsed if mirrored else pulsed)) if settings.method == "fast" else (13 if mirrored else 7)
     n_runs = 2 * per_density + (first_amplitude if extrapolated else 0)
     bar = Progress(n_op * (n_runs + 1), progress, f"identify {first.label}")
     executor = None
+    fell_back = {}  # operating point → why the fast method's tail did not fit there
     try:
         if jobs > 1:
             executor = ProcessPoolExecutor(max_workers=jobs, mp_context=pool_context(), initializer=worker_init)
         for k, case in enumerate(cases):
+            run_case = case
             if case.settings.method == "fast":
                 check_fast(case.propeller)
-                case = fast_case(case)
-            trim = given[k] if given is not None else trim_rotor(case)
+                run_case = fast_case(case)
+            trim = given[k] if given is not None else trim_rotor(run_case)
             trims.append(trim)
             bar.update()
-            H[k], H_in[k], H_a, H_b = _identify_runs(case, trim, executor, bar)
-            rows, cols = comparable_units(prop.radius_m)
-            # the linearity check compares the two pulse amplitudes at the case's step
-            lin[k] = linearity_error(H_a * rows[:, None] * cols, H_b * rows[:, None] * cols)
-            if extrapolated:  # a flapping hub: the runs with air again at half the step (Richardson)
-                H[k] = 2.0 * _identify_runs(halved_step(case), trim, executor, bar, H_in[k])[0] - H[k]
+            try:
+                H[k], H_in[k], lin[k] = _operating_point(run_case, trim, executor, bar, prop.radius_m, extrapolated)
+            except TailFitError as exc:  # this operating point by the full method, and the file says so
+                fell_back[k] = str(exc)
+                full = replace(case, settings=replace(case.settings, method="full"))
+                H[k], H_in[k], lin[k] = _operating_point(full, trim, executor, bar, prop.radius_m, extrapolated)
     finally:
         bar.close()
         if executor is not None:
@@ -459,12 +533,33 @@ def identify(cases: Case | Sequence[Case], jobs: int = 1, progress: bool = False
         thrust_N=np.array([t.thrust_N for t in trims]), torque_Nm=np.array([t.torque_Nm for t in trims]),
         omega_rad_s=omega, H=H, H_inertial=H_in, linearity_error=lin, isotropy_error=np.zeros(n_op),
         settings=dict(_settings_dict(settings), **({"time_step_extrapolation": RICHARDSON} if extrapolated else {}),
-                      **({"pulse_pair": MIRRORED} if mirrored else {})),
+                      **({"pulse_pair": MIRRORED} if mirrored else {}),
+                      **({"fast_fallback": "; ".join(f"full method at V = {ops[k].airspeed_m_s:.6g} m/s ({why})"
+                                                     for k, why in sorted(fell_back.items()))} if fell_back else {})),
         created_utc=datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         inputs_sha256=inputs_digest(cases), trim=_trim_kind(ops),
         trim_target=np.array([math.nan if o.trim_target is None else o.trim_target for o in ops]))
-    iso = isotropy_error(fit_derivatives(tm, settings.fit_band_hz))
-    return replace(tm, isotropy_error=iso)
+    # measured z and ψ columns: the full method's, the isotropy check's, an operating point fallen back
+    measured = np.array([settings.method == "full" or settings.isotropy_check or k in fell_back for k in range(n_op)])
+    iso = isotropy_error(fit_derivatives(tm, settings.fit_band_hz)) if measured.any() else np.zeros(n_op)
+    tm = replace(tm, isotropy_error=np.where(measured, iso, math.nan))  # NaN: z and ψ made from y and θ
+    if settings.method == "fast" and settings.isotropy_check:  # measured, compared; H as without the check
+        made = [k not in fell_back for k in range(n_op)]
+        tm = replace(tm, H=np.array([with_isotropic_columns(h) if m else h for h, m in zip(tm.H, made)]),
+                     H_inertial=np.array([with_isotropic_columns(h) if m else h for h, m in zip(tm.H_inertial, made)]))
+    return tm
+
+
+def _operating_point(case: Case, trim: TrimResult, executor, bar, radius_m: float,
+                     extrapolated: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """H, H_inertial and the linearity error of one trimmed operating point."""
+    H, H_in, H_a, H_b = _identify_runs(case, trim, executor, bar)
+    rows, cols = comparable_units(radius_m)
+    # the linearity check compares the two pulse amplitudes at the case's step
+    lin = linearity_error(H_a * rows[:, None] * cols, H_b * rows[:, None] * cols)
+    if extrapolated:  # a flapping hub: the runs with air again at half the step (Richardson)
+        H = 2.0 * _identify_runs(halved_step(case), trim, executor, bar, H_in)[0] - H
+    return H, H_in, lin
 
 
 def worker_init():
@@ -516,7 +611,7 @@ def _blade_mass(prop: Propeller) -> float:
 
 
 def _settings_dict(settings: IdentificationSettings) -> dict:
-    d = _without_defaults(asdict(settings), IdentificationSettings, ("method",))
+    d = _settings_payload(settings)
     d["trim"] = asdict(settings.trim)
     if settings.method == "fast":
         d["fast_identification"] = FAST

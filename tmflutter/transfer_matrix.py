@@ -55,7 +55,8 @@ class TransferMatrix:
         [Fx, Fy, Fz, Mx, My, Mz] × [x, y, z, φ, θ, ψ], units N/m, N/rad, N m/m, N m/rad.
     linearity_error, isotropy_error : (n_op,) float
         Self-checks: relative change of H with a second pulse amplitude, and the largest
-        disagreement of the rotor symmetry pairs of the derivatives.
+        disagreement of the rotor symmetry pairs of the derivatives (NaN: not measured — the fast
+        method makes the z and ψ columns from the isotropy unless asked to check it).
     settings : dict
         The identification settings used.
     software_version, created_utc, inputs_sha256 : str
@@ -124,6 +125,8 @@ class TransferMatrix:
                              ("linearity_error", (0.0, 1e6)), ("isotropy_error", (0.0, 2.0))):
             values = _per_operating_point(getattr(self, name), name, n_op)
             for k, v in enumerate(values):
+                if name == "isotropy_error" and math.isnan(v):
+                    continue  # not measured (the fast method without its isotropy check)
                 check_range(v, f"{name}[{k}]", limits)
         if self.trim not in TRIM_KINDS:
             raise InputError(f"trim must be one of {', '.join(TRIM_KINDS)}, got {self.trim!r}")

@@ -212,3 +212,52 @@ def test_a_mode_unstable_from_the_first_airspeed_is_named_not_lost(tmp_path, cap
         sweep = FlutterSweep(V, p, np.ones((3, 1, 1), complex), ("mode",), np.zeros(3, int))
         assert math.isnan(sweep.flutter_point()[0])
         assert sweep.unstable_at_start() == expected
+
+
+@pytest.mark.parametrize("scale", [1.0, 3.0])
+def test_the_refined_sweep_finds_the_full_sweeps_flutter_point(model, g5_speeds, g5_on_the_aircraft, scale):
+    """The studies' refined p-k sweep (every fifth speed, the grid's own speeds only around possible
+    zero crossings) against the full 1 m/s sweep: the same flutter point, mode and whirl to 1e-9,
+    the same roots at every speed it solves, in well under half the solves.  H × 3 moves the
+    flutter point down and makes more modes cross."""
+    speeds = np.arange(36.0, 170.0, 1.0)
+    tm = replace(g5_speeds, H=scale * g5_speeds.H)
+    full = g5_on_the_aircraft if scale == 1.0 else aircraft_flutter(model, speeds, tm)
+    refined = aircraft_flutter(model, speeds, tm, refined=True)
+    assert math.isfinite(full.V_F_m_s)
+    assert refined.V_F_m_s == pytest.approx(full.V_F_m_s, rel=1e-9)
+    assert refined.flutter_frequency_hz == pytest.approx(full.flutter_frequency_hz, rel=1e-9)
+    assert (refined.critical_label, refined.critical_whirl) == (full.critical_label, full.critical_whirl)
+    solved = np.isin(speeds, refined.sweep.airspeed_m_s)
+    assert solved[0] and solved[-1] and np.count_nonzero(solved) < 0.5 * len(speeds)
+    assert np.max(np.abs(refined.sweep.p - full.sweep.p[solved])) <= 1e-8 * np.max(np.abs(full.sweep.p))
+    # every mode's first crossing lies between two solved neighbours of the grid
+    zeta = full.sweep.damping_ratio
+    for j in range(zeta.shape[1]):
+        down = np.flatnonzero((zeta[:-1, j] >= 0.0) & (zeta[1:, j] < 0.0))
+        if down.size:
+            assert solved[down[0]] and solved[down[0] + 1], full.sweep.labels[j]
+
+
+def test_the_refinement_marks_every_interval_that_may_reach_zero():
+    """``refine_intervals`` on damping curves sampled every 5 m/s: a crossing, a dip below zero
+    between two positive samples that the neighbours' curvature shows, a hump above zero between
+    two negative ones, and a mode shape that turns are marked; a curve well clear of zero is not."""
+    from tmflutter.analysis.flutter import refine_intervals
+    V = np.arange(0.0, 60.0, 5.0)
+    clear = 0.02 + 1e-4 * V
+    crossing = 0.01 - 4e-4 * V  # zero at 25 m/s
+    dip = 1e-4 * (V - 27.5) ** 2 - 4e-4  # below zero on 25.5–29.5 m/s only: samples at 25, 30 positive
+    hump = -dip
+    assert np.all(dip >= 0.0)
+    zeta = np.column_stack([clear, crossing, dip, hump])
+    mac = np.ones((len(V) - 1, 4))
+    marked = refine_intervals(zeta[:, :1], mac[:, :1])
+    assert not marked.any()
+    for j in (1, 2, 3):
+        marked = refine_intervals(zeta[:, [0, j]], mac[:, [0, j]])
+        assert marked[5], j  # the interval 25–30 m/s
+        assert marked.sum() <= 3, (j, marked)
+    turned = mac[:, :1].copy()
+    turned[7] = 0.5
+    assert np.flatnonzero(refine_intervals(zeta[:, :1], turned)).tolist() == [7]

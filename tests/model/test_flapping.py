@@ -22,20 +22,25 @@ from tmflutter.transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT, comparabl
 from tmflutter.units import DEG_TO_RAD
 from tmflutter.model.modal_fit import matrix_pencil
 
-from support import G5, G5_ARTICULATED, G5_GIMBAL, cases
+from support import G5, G5_ARTICULATED, G5_GIMBAL, cases, checked
 
 OMEGA = 1600.0 * 2.0 * math.pi / 60.0
 COLLECTIVE = 30.0 * DEG_TO_RAD
+# The full method mirrors the rotor to 1e-9; the fast one fits each run's response tail on its own
+# (a fit near its residual limit may take another decimation for the mirrored run), which moved the
+# gimbal's Cn_θ by 1.2e-6 (quasi-steady, precone and δ3; 4.6e-8 for the clockwise rotor against the
+# full method) — two orders inside the fast method's acceptance (0.2 % of a derivative group).
+MIRROR_RTOL = 1e-5
 
 
 @pytest.fixture(scope="module")
 def articulated():
-    return load_propeller(G5_ARTICULATED)
+    return checked(load_propeller(G5_ARTICULATED))
 
 
 @pytest.fixture(scope="module")
 def gimbal():
-    return load_propeller(G5_GIMBAL)
+    return checked(load_propeller(G5_GIMBAL))
 
 
 def with_hub(prop, **fields):
@@ -195,7 +200,7 @@ def test_every_flapping_configuration_identifies_and_mirrors(articulated, gimbal
         wrt = {"theta": 1, "q": 1, "psi": -1, "r": -1}
         for name, value in cw.values.items():
             sign = flips[name[1]] * wrt[name.split("_", 1)[1]]
-            assert ccw[name][0] == pytest.approx(sign * value[0], rel=1e-6, abs=1e-9), name
+            assert ccw[name][0] == pytest.approx(sign * value[0], rel=MIRROR_RTOL, abs=1e-9), name
 
 
 @pytest.mark.slow

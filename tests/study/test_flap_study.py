@@ -85,7 +85,7 @@ def test_flap_study_csv_against_direct_identification_and_rerun(tmp_path, inputs
         assert row["critical_whirl"] == vertex.critical_whirl
     again = run_study(study, inputs, tmp_path)
     assert again.statistics["identifications_computed"] == 0 and again.statistics["evaluations_computed"] == 0
-    assert [r.result for r in again.rows] == [r.result for r in table.rows]
+    assert [r.result.to_dict() for r in again.rows] == [r.result.to_dict() for r in table.rows]  # (NaN ≠ NaN)
     assert (tmp_path / "report.md").read_text().count("|") > 8 * len(HUBS)
 
 

@@ -5,6 +5,7 @@ cache entry recomputed alone — and the grid and its pitch rows as the study de
 import csv
 import math
 
+import numpy as np
 import pytest
 
 from tmflutter.cli import main
@@ -74,7 +75,11 @@ def test_rows_follow_from_their_trims(study_dir):
     assert fixed.trim == "collective" and fixed.thrust_N[0] > 500.0
     assert max(tm.rotor_speed_rad_s[0] for tm in tms.values()) == pytest.approx(2250 * math.pi / 30)
     assert min(tm.rotor_speed_rad_s[0] for tm in tms.values()) == pytest.approx(0.75 * 2250 * math.pi / 30)
-    assert all(float(tm.isotropy_error.max()) < 1e-6 for tm in tms.values())
+    # the fast method measures isotropy on the study's first nominal (and what shares its runs): there
+    # to 1e-6; the others' z and ψ columns are made by it (not measured: NaN)
+    measured = [name for name, tm in tms.items() if np.isfinite(tm.isotropy_error).all()]
+    assert measured and all(float(tms[name].isotropy_error.max()) < 1e-6 for name in measured)
+    assert all(np.isnan(tm.isotropy_error).all() for name, tm in tms.items() if name not in measured)
     assert all(tm.settings.get("pulse_pair", "").startswith("H = (H(+a) + H(-a))") for tm in tms.values())
     # the two mount scales share one identification (run once): the same transfer matrix
     same = [tm for name, tm in tms.items() if name.startswith("windmilling-nacelle") and "-rpm1-" in name]

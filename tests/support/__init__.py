@@ -32,6 +32,14 @@ def assert_same_csv(new: str, old: str, rel: float, abs_: float) -> None:
             assert abs(x - y) <= max(rel * abs(y), abs_), (row_old[:2], head, a, b)
 
 
+def checked(loaded):
+    """A loaded (propeller, settings) pair whose fast identifications also pulse z and ψ and measure
+    the isotropy error (the tests check every identification's self-checks; H is unchanged)."""
+    from dataclasses import replace
+    prop, settings = loaded
+    return prop, replace(settings, isotropy_check=True)
+
+
 def cases(prop, settings, blades="rigid", aero_model="unsteady", operating_points=None):
     """The cases of ``prop`` at ``operating_points`` (default: its reference point)."""
     from tmflutter.inputs.case import Case

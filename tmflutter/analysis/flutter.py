@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 from ..conventions import root_damping_ratio, root_frequency_hz
 from ..errors import InputError
@@ -79,6 +79,21 @@ class FrequencyTable:
 
     def stiffness_part(self, omega: np.ndarray) -> np.ndarray:
         return self._re(np.asarray(omega, dtype=float))
+
+    @classmethod
+    def combination(cls, tables: "list[FrequencyTable]", weights) -> "FrequencyTable":
+        """Σ w_k table_k on the tables' common frequencies: a cubic spline is linear in its data, so
+        the combination's spline is the weighted sum of the tables' polynomial coefficients (no new
+        spline to solve; equal to the spline of the summed values to rounding)."""
+        pairs = [(float(w), t) for w, t in zip(weights, tables) if w != 0.0] or [(0.0, tables[0])]
+        out = object.__new__(cls)
+        object.__setattr__(out, "omega_rad_s", pairs[0][1].omega_rad_s)
+        object.__setattr__(out, "values", sum(w * t.values for w, t in pairs))
+        x = pairs[0][1]._re.x
+        object.__setattr__(out, "_re", PPoly(sum(w * t._re.c for w, t in pairs), x, extrapolate=True))
+        object.__setattr__(out, "_im", PPoly(sum(w * t._im.c for w, t in pairs), x, extrapolate=True))
+        object.__setattr__(out, "_im_slope0", sum(w * t._im_slope0 for w, t in pairs))
+        return out
 
 
 def quadratic_eigenvalues(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -201,15 +216,17 @@ def pk_solve(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads: FrequencyTable 
     converged = np.zeros(batch + (m,), dtype=bool)
     top = loads.omega_max if loads is not None else np.inf
 
-    def effective(omega):
+    def effective(omega, mask=None):
+        """C and K less the loads at ``omega`` (the points in ``mask`` only, if given)."""
+        Cm, Km, w = (C, K, omega) if mask is None else (C[mask], K[mask], omega[mask])
         if loads is None:
-            return C, K
-        w = np.minimum(omega, top)  # evaluated in range; a mode that settles above it is refused below
-        return C - loads.damping_part(w), K - loads.stiffness_part(w)
+            return Cm, Km
+        w = np.minimum(w, top)  # evaluated in range; a mode that settles above it is refused below
+        return Cm - loads.damping_part(w), Km - loads.stiffness_part(w)
 
-    def pick(Ceff, Keff, near, taken, mask):
-        """Eigen-pick for the points in ``mask``: nearest free root in the upper half plane."""
-        roots, _ = quadratic_eigenvalues(M[mask], Ceff[mask], Keff[mask])
+    def pick(Cm, Km, near, taken, mask):
+        """Eigen-pick for the points in ``mask`` (Cm, Km: theirs): nearest free root in the upper half plane."""
+        roots, _ = quadratic_eigenvalues(M[mask], Cm, Km)
         distance = np.abs(roots - near[mask][..., None])
         distance = distance + np.where(roots.imag < -1e-9 * np.abs(roots), np.inf, 0.0)
         for k in range(taken.shape[-1]):  # one root per mode: block the ones the earlier modes hold
@@ -225,17 +242,16 @@ def pk_solve(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads: FrequencyTable 
         stalled = np.zeros(batch, dtype=int)
         for it in range(max_iterations):
             omega = np.abs(pj.imag)
-            Ceff, Keff = effective(omega)
             real = np.abs(pj.imag) <= 1e-9 * np.abs(pj)
             full = ~done & (((it == 0) & pick_first) | real | (stalled >= 8))
             new = pj.copy()
             if np.any(full):
-                new[full] = pick(Ceff, Keff, pj, taken, full)
+                new[full] = pick(*effective(omega, full), pj, taken, full)
                 stalled[full] = 0
-            newton = ~done & ~full
+            newton = ~done & ~full  # the loads evaluated only where a mode is still moving
             if np.any(newton):
                 q = pj[newton]
-                Mn, Cn, Kn = M[newton], Ceff[newton], Keff[newton]
+                Mn, (Cn, Kn) = M[newton], effective(omega, newton)
                 # one Newton step on the determinant per iteration (forward-difference slope): the
                 # fixed point in ω and the root converge together
                 h = 1e-7 * np.maximum(np.abs(q), 1.0)
@@ -405,8 +421,8 @@ def _track(M, C, K, loads, p_prev, vec_prev, tolerance, pick_first):
     res = pk_solve(M, C, K, loads, p_prev[:, None], tolerance=tolerance, pick_first=pick_first)
     p_now, vec_now = res.p[:, 0], res.vectors[:, :, 0]
     if vec_prev is not None:
-        jumped = _mac(vec_prev, vec_now) < 0.5
-        for j in np.flatnonzero(jumped):
+        jumped = np.flatnonzero(_mac(vec_prev, vec_now) < 0.5)
+        for j in jumped:
             Ceff = C - loads.damping_part(np.abs(p_prev[j].imag)) if loads is not None else C
             Keff = K - loads.stiffness_part(np.abs(p_prev[j].imag)) if loads is not None else K
             roots, vecs = quadratic_eigenvalues(M, Ceff, Keff)
@@ -414,6 +430,12 @@ def _track(M, C, K, loads, p_prev, vec_prev, tolerance, pick_first):
             score = _mac(vec_prev[j][None, :], vecs[:, upper].T)
             k = int(np.argmax(score))
             p_now[j], vec_now[j] = roots[upper][k], vecs[:, upper][:, k]
+        if jumped.size and loads is not None:
+            # the pick is a root at the previous frequency: converge it to the p-k root it is
+            # nearest to, and keep that where the shape stays the mode's
+            res = pk_solve(M, C, K, loads, p_now[jumped, None], tolerance=tolerance, pick_first=False)
+            kept = _mac(vec_prev[jumped], res.vectors[:, :, 0]) >= 0.5
+            p_now[jumped[kept]], vec_now[jumped[kept]] = res.p[kept, 0], res.vectors[kept, :, 0]
     return p_now, vec_now
 
 
@@ -421,6 +443,7 @@ def _track(M, C, K, loads, p_prev, vec_prev, tolerance, pick_first):
 # gyroscopic shifts (~0.2 Hz) exceed the spacing of close modes (the two engine pitch modes, 0.1 Hz
 # apart), and picking each mode's nearest root there put both on one root.
 HOMOTOPY_STEPS = 16
+HOMOTOPY_TOLERANCE = 1e-5
 
 
 def pk_sweep(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: np.ndarray, p_start: np.ndarray,
@@ -451,8 +474,9 @@ def pk_sweep(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: n
     first = loads_at(airspeeds[0])
     for k in range(1, HOMOTOPY_STEPS + 1):
         lam = k / HOMOTOPY_STEPS
-        p_prev, vec_prev = _track(M, C0 + lam * (C - C0), K, _ScaledLoads(first, lam), p_prev, vec_prev, tolerance,
-                                  False)
+        # the steps before the last only carry each mode to the next: a loose tolerance suffices
+        p_prev, vec_prev = _track(M, C0 + lam * (C - C0), K, _ScaledLoads(first, lam), p_prev, vec_prev,
+                                  tolerance if k == HOMOTOPY_STEPS else max(tolerance, HOMOTOPY_TOLERANCE), False)
     P = np.zeros((len(airspeeds), m), complex)
     V_all = np.zeros((len(airspeeds), n, m), complex)
     clamped = np.zeros(len(airspeeds), dtype=int)
@@ -463,3 +487,67 @@ def pk_sweep(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: n
         clamped[i] = getattr(loads, "clamped", 0)
         p_prev, vec_prev = p_now, vec_now
     return FlutterSweep(airspeeds, P, V_all, tuple(labels or [f"mode {j + 1}" for j in range(m)]), clamped)
+
+
+# The refined sweep (issue 17): every REFINE_STRIDE-th speed of the grid first; then, at the grid's
+# own speeds, every interval where a mode's damping changes sign or may reach zero in between by the
+# curvature of its neighbours (the chord of a smooth curve misses it by ~ h² ζ''/8; a factor of four
+# of margin), or where its shape turns (MAC < REFINE_MAC between the interval's ends).  A dip (or
+# hump) narrower than the coarse step that its neighbours do not show is missed — as one narrower
+# than the grid's step is by the full sweep.
+REFINE_STRIDE = 5
+REFINE_MAC = 0.9
+
+
+def refine_intervals(zeta: np.ndarray, mac: np.ndarray) -> np.ndarray:
+    """Which intervals of a coarse sweep to fill in: ``zeta`` (n_coarse, m) the damping ratios at
+    the coarse speeds, ``mac`` (n_coarse − 1, m) each mode's shape correlation across each interval.
+    Returns (n_coarse − 1,) bool."""
+    lo, hi = np.minimum(zeta[:-1], zeta[1:]), np.maximum(zeta[:-1], zeta[1:])
+    crossing = (zeta[:-1] >= 0.0) != (zeta[1:] >= 0.0)
+    second = np.abs(zeta[2:] - 2.0 * zeta[1:-1] + zeta[:-2]) if len(zeta) >= 3 else np.zeros((0,) + zeta.shape[1:])
+    curvature = np.zeros_like(lo)  # the larger second difference at either end of each interval
+    if len(second):
+        curvature[:-1] = second
+        curvature[1:] = np.maximum(curvature[1:], second)
+    may_reach_zero = (lo - 0.5 * curvature < 0.0) & (hi + 0.5 * curvature >= 0.0)
+    return np.any(crossing | may_reach_zero | (mac < REFINE_MAC), axis=1)
+
+
+def pk_sweep_refined(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: np.ndarray,
+                     p_start: np.ndarray, labels=None, tolerance: float = 1e-9, C_start: np.ndarray | None = None,
+                     keep: np.ndarray | None = None, stride: int = REFINE_STRIDE) -> FlutterSweep:
+    """``pk_sweep`` over the grid ``airspeeds`` solved only where it matters for the flutter point:
+    at every ``stride``-th speed, the last and those in ``keep``, and at every grid speed of the
+    intervals ``refine_intervals`` marks, tracked on from the interval's first root.  The flutter
+    point interpolates between the same grid speeds as the full sweep's, so it is the same.  If a
+    mode tracked through an interval's grid speeds does not arrive at the coarse sweep's root at the
+    interval's end (the coarse step lost it), the whole grid is swept.  Returns the sweep at the
+    speeds solved."""
+    airspeeds = np.asarray(airspeeds, dtype=float)
+    n_V = len(airspeeds)
+    chosen = set(range(0, n_V, max(1, stride))) | {n_V - 1}
+    if keep is not None:
+        chosen |= {int(i) for i in np.flatnonzero(np.isin(airspeeds, np.asarray(keep, float)))}
+    coarse_idx = np.array(sorted(chosen))
+    if len(coarse_idx) == n_V:
+        return pk_sweep(M, C, K, loads_at, airspeeds, p_start, labels, tolerance, C_start)
+    coarse = pk_sweep(M, C, K, loads_at, airspeeds[coarse_idx], p_start, labels, tolerance, C_start)
+    vec = np.swapaxes(coarse.vectors, 1, 2)  # (n_coarse, m, n)
+    mac = _mac(vec[:-1], vec[1:])
+    P = {int(i): coarse.p[k] for k, i in enumerate(coarse_idx)}
+    W = {int(i): coarse.vectors[k] for k, i in enumerate(coarse_idx)}
+    clamped = {int(i): int(coarse.clamped[k]) for k, i in enumerate(coarse_idx)}
+    for k in np.flatnonzero(refine_intervals(coarse.damping_ratio, mac)):
+        a, b = int(coarse_idx[k]), int(coarse_idx[k + 1])
+        p_prev, vec_prev = coarse.p[k], coarse.vectors[k].T
+        for i in range(a + 1, b + 1):
+            loads = loads_at(airspeeds[i])
+            p_prev, vec_prev = _track(M, C, K, loads, p_prev, vec_prev, tolerance, False)
+            if i < b:
+                P[i], W[i], clamped[i] = p_prev, vec_prev.T, getattr(loads, "clamped", 0)
+        if np.any(np.abs(p_prev - coarse.p[k + 1]) > 1e-6 * np.maximum(np.abs(coarse.p[k + 1]), 1.0)):
+            return pk_sweep(M, C, K, loads_at, airspeeds, p_start, labels, tolerance, C_start)
+    idx = sorted(P)
+    return FlutterSweep(airspeeds[idx], np.array([P[i] for i in idx]), np.array([W[i] for i in idx]),
+                        coarse.labels, np.array([clamped[i] for i in idx]))

@@ -53,6 +53,7 @@ class TrimSettings:
 
 
 IDENTIFICATION_METHODS = ("full", "fast")
+NOT_NUMBERS = ("trim", "method", "isotropy_check")
 
 
 @dataclass(frozen=True)
@@ -84,8 +85,12 @@ class IdentificationSettings:
     method : {"full", "fast"}
         ``full``: six pulsed DOFs at two amplitudes over ``record_s`` (the reference method);
         ``fast``: the x, y, φ and θ pulses (z and ψ from the rotor's isotropy), the linearity check
-        on θ only, records of at most ``identify.FAST_RECORD_S`` with the response's tail carried
-        to infinity by its fitted decaying modes.
+        on y and θ only, records of at most ``identify.FAST_RECORD_S`` (per blade model) with the response's tail carried
+        to infinity by its fitted decaying modes (the default).
+    isotropy_check : bool
+        The fast method: pulse z and ψ as well and measure the isotropy error from them (H keeps the
+        columns made by the isotropy; the studies check their nominal this way).  The fast method
+        without it records the isotropy error as not measured (NaN); the full one always measures it.
     """
 
     timestep_s: float = 2e-4
@@ -101,14 +106,17 @@ class IdentificationSettings:
     carrier_armature: float = 1e8
     elastic_timestep_s: float = 1e-4
     trim: TrimSettings = field(default_factory=TrimSettings)
-    method: str = "full"
+    method: str = "fast"
+    isotropy_check: bool = False
 
     def __post_init__(self):
         if self.method not in IDENTIFICATION_METHODS:
             raise InputError(f"identification method must be one of {', '.join(IDENTIFICATION_METHODS)}, "
                              f"got {self.method!r}")
+        if not isinstance(self.isotropy_check, bool):
+            raise InputError(f"identification isotropy_check must be true or false, got {self.isotropy_check!r}")
         for f in fields(self):
-            if f.name not in ("trim", "method"):
+            if f.name not in NOT_NUMBERS:
                 check_positive(getattr(self, f.name), f"identification {f.name}")
         for name in ("timestep_s", "elastic_timestep_s"):
             check_range(getattr(self, name), f"identification {name}", TIMESTEP_S, "s")
@@ -159,8 +167,9 @@ class IdentificationSettings:
         d = cls()
         if t is None:
             return replace(d, trim=trim or TrimSettings())
-        kwargs = {f.name: t.number(f.name, getattr(d, f.name)) for f in fields(cls) if f.name not in ("trim", "method")}
+        kwargs = {f.name: t.number(f.name, getattr(d, f.name)) for f in fields(cls) if f.name not in NOT_NUMBERS}
         kwargs["method"] = t.string("method", d.method)
+        kwargs["isotropy_check"] = t.raw("isotropy_check", d.isotropy_check)
         t.finish()
         return cls(**kwargs, trim=trim or TrimSettings())
 

@@ -94,6 +94,11 @@ class SectionTable:
         return np.ascontiguousarray(self.table.T)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross costs ~0.1 ms per pair of 3-vectors; the tables are built from thousands of them
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def section_row(p_qc, e_c, e_n, chord, width, cl0, cla, cma, cd0) -> np.ndarray:
     """One row of the section table from the quarter-chord point and the chord and normal
     vectors in the body frame; the three-quarter-chord and mid-chord points follow."""
@@ -101,8 +106,8 @@ def section_row(p_qc, e_c, e_n, chord, width, cl0, cla, cma, cd0) -> np.ndarray:
     p_34 = p_qc - 0.5 * chord * e_c
     p_mid = p_qc - 0.25 * chord * e_c
     row = np.zeros(N_COLUMNS)
-    for col, vec in ((E_C, e_c), (E_N, e_n), (E_S, np.cross(e_c, e_n)), (A_C, np.cross(p_34, e_c)),
-                     (A_N, np.cross(p_34, e_n)), (P_QC, p_qc), (P_34, p_34), (P_MID, p_mid)):
+    for col, vec in ((E_C, e_c), (E_N, e_n), (E_S, _cross(e_c, e_n)), (A_C, _cross(p_34, e_c)),
+                     (A_N, _cross(p_34, e_n)), (P_QC, p_qc), (P_34, p_34), (P_MID, p_mid)):
         row[col:col + 3] = vec
     row[CHORD], row[WIDTH] = chord, width
     row[CL0], row[CLA], row[CMA], row[CD0] = cl0, cla, cma, cd0

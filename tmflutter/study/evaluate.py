@@ -86,7 +86,7 @@ class ConfigurationResult:
     thrust_N: float = math.nan
     torque_Nm: float = math.nan
 
-    _OPTIONAL = ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz")
+    _OPTIONAL = ("omega_stab_rad_s", "V_F_m_s", "flutter_frequency_hz", "isotropy_error")
 
     def to_dict(self) -> dict:
         return _json_form(self)
@@ -112,7 +112,7 @@ def evaluate_configuration(tm: TransferMatrix, pylon_model: PylonModel, aircraft
     if speeds[-1] < V.max() - 1e-9:
         speeds = np.append(speeds, V.max())
     if aircraft_model is not None:
-        flutter = aircraft_flutter(aircraft_model, speeds, tm)
+        flutter = aircraft_flutter(aircraft_model, speeds, tm, refined=True)
         V_F, f_F, mode = float(flutter.V_F_m_s), float(flutter.flutter_frequency_hz), flutter.critical_label
     else:
         V_F, f_F, mode = math.nan, math.nan, None
@@ -187,7 +187,7 @@ class WingtipResult:
 
     _OPTIONAL = ("collective_deg", "thrust_N", "V_F_m_s", "flutter_frequency_hz", "min_damping_ratio_at_cruise",
                  "min_damping_ratio_at_collective_airspeed", "engine_damping_at_cruise",
-                 "engine_damping_at_collective_airspeed")
+                 "engine_damping_at_collective_airspeed", "isotropy_error")
 
     def to_dict(self) -> dict:
         return _json_form(self)
@@ -225,9 +225,10 @@ def evaluate_wingtip(tm: TransferMatrix, parameters: str, parameters_sha256: str
     t0 = time.perf_counter()
     model = _wingtip_model(parameters, parameters_sha256, scale, rotor)
     V = tm.airspeed_m_s
-    speeds = np.union1d(np.arange(V.min(), V.max() + 1e-9, speed_step_m_s), V)
-    flutter = aircraft_flutter(model, speeds, tm)
+    grid = np.union1d(np.arange(V.min(), V.max() + 1e-9, speed_step_m_s), V)
+    flutter = aircraft_flutter(model, grid, tm, refined=True, keep=V)
     sweep = flutter.sweep
+    speeds = sweep.airspeed_m_s  # the speeds solved: every identified one among them
     zeta, freq = sweep.damping_ratio, sweep.frequency_hz
     exact = np.flatnonzero(np.isclose(V, collective_airspeed_m_s, rtol=0.0, atol=1e-6))
     V_F, f_F, label, whirls = flutter.V_F_m_s, flutter.flutter_frequency_hz, flutter.critical_label, flutter.critical_whirl

@@ -73,9 +73,11 @@ def report(table: SensitivityTable, ctx: dict) -> str:
         lines.append("Every ± pair changes every quantity roughly antisymmetrically.")
     lines += ["", "## Self-checks", ""]
     worst_lin = max((r.result.linearity_error for r in table.rows), default=math.nan)
-    worst_iso = max((r.result.isotropy_error for r in table.rows), default=math.nan)
-    lines.append(f"Largest linearity error {100 * worst_lin:.3f} %, largest isotropy error {100 * worst_iso:.3f} % "
-                 "over all identifications.")
+    measured = [r.result.isotropy_error for r in table.rows if math.isfinite(r.result.isotropy_error)]
+    iso = (f"largest isotropy error {100 * max(measured):.3f} % over the {len(measured)} configurations that measure it "
+           "(the fast method takes z and ψ from the isotropy and checks it on the nominal)"
+           if measured else "isotropy not measured")
+    lines.append(f"Largest linearity error {100 * worst_lin:.3f} % over all identifications; {iso}.")
     if table.failures:
         lines += ["", "## Failed configurations", ""]
         lines += [f"- {name}: {why}" for name, why in table.failures.items()]

@@ -8,7 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from ..aircraft_model import AircraftModel
 from ..errors import InputError
@@ -67,7 +67,25 @@ def study_tasks(study: Study, inputs: StudyInputs) -> tuple[dict, dict]:
         except InputError as exc:
             tasks[config] = []
             failures[config.name] = f"identification: {exc}"
-    return tasks, failures
+    return _with_isotropy_checks(study, tasks), failures
+
+
+def _with_isotropy_checks(study: Study, tasks: dict) -> dict:
+    """The fast method's six-DOF self-check (``isotropy_check``) on the identifications of the
+    study's first nominal configuration of each blade model — and on every other configuration's
+    identification of the same case, which stays shared."""
+    checked = set()
+    for blades in dict.fromkeys(c.blades for c in study.configurations):
+        first = next((c for c in study.configurations if c.blades == blades and c.variant == "nominal" and tasks[c]),
+                     None)
+        if first is not None:
+            checked |= {t.inputs_sha256 for t in tasks[first] if t.case.settings.method == "fast"}
+
+    def check(task):
+        settings = replace(task.case.settings, isotropy_check=True)
+        return replace(task, case=replace(task.case, settings=settings)) if task.inputs_sha256 in checked else task
+
+    return {config: [check(t) for t in ts] for config, ts in tasks.items()}
 
 
 def run_identification(task: IdentificationTask) -> tuple[TransferMatrix, float, str]:

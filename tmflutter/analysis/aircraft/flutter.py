@@ -13,7 +13,7 @@ from ...aircraft_model import AircraftModel
 from ...conventions import DAMPING_CONVENTIONS, angular_momentum, finite_or_none, nastran_g, whirl_sense
 from ...errors import InputError
 from ...transfer_matrix import TransferMatrix
-from ..flutter import AerodynamicLoads, FlutterSweep, FrequencyTable, ReducedFrequencyTable, pk_sweep
+from ..flutter import AerodynamicLoads, FlutterSweep, FrequencyTable, ReducedFrequencyTable, pk_sweep, pk_sweep_refined
 
 
 class PropellerCoupling:
@@ -54,26 +54,26 @@ class PropellerCoupling:
             return self._weights(V)
         return np.array([np.interp(V, self.V, row) for row in np.eye(len(self.V))])  # too few points: linear
 
-    def loads(self, V: float) -> "_WeightedTables":
-        return _WeightedTables(self.tables, self.weights(V), self.omega_max, self.phi)
+    def loads(self, V: float) -> "_ProjectedTable":
+        return _ProjectedTable(FrequencyTable.combination(self.tables, self.weights(V)), self.phi)
 
 
 
-class _WeightedTables:
-    """H at one airspeed from the operating points' tables, projected on the modes at the hubs."""
+class _ProjectedTable:
+    """H at one airspeed (one table in ω), projected on the modes at the hubs when evaluated."""
 
-    def __init__(self, tables, weights, omega_max, phi):
-        self.tables, self.w, self.omega_max, self.phi = tables, weights, omega_max, phi
+    def __init__(self, table: FrequencyTable, phi):
+        self.table, self.omega_max, self.phi = table, table.omega_max, phi
         self.phi_t = np.swapaxes(phi, 1, 2)
 
     def _project(self, H):
         return sum(pt @ H @ p for pt, p in zip(self.phi_t, self.phi))
 
     def stiffness_part(self, omega):
-        return self._project(sum(w * t.stiffness_part(omega) for w, t in zip(self.w, self.tables) if w != 0.0))
+        return self._project(self.table.stiffness_part(omega))
 
     def damping_part(self, omega):
-        return self._project(sum(w * t.damping_part(omega) for w, t in zip(self.w, self.tables) if w != 0.0))
+        return self._project(self.table.damping_part(omega))
 
 
 def hub_whirl(model: AircraftModel, vector: np.ndarray) -> list[str | None]:
@@ -128,10 +128,13 @@ class AircraftFlutter:
 
 
 def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatrix | None = None,
-                     density_kg_m3: float | None = None, allow_extrapolation: bool = False) -> AircraftFlutter:
+                     density_kg_m3: float | None = None, allow_extrapolation: bool = False,
+                     refined: bool = False, keep: np.ndarray | None = None) -> AircraftFlutter:
     """p-k sweep of the aircraft's elastic modes over ``speeds`` [m/s], with the identified
     propellers on both hubs (or without, ``tm=None``); the flutter speed is the lowest zero crossing
-    of an elastic mode's damping."""
+    of an elastic mode's damping.  ``refined``: solved at every fifth speed and, at every speed, only
+    where a damping may cross zero (``pk_sweep_refined``; the speeds in ``keep`` always), the same
+    flutter point; the sweep then holds the speeds solved."""
     speeds = np.asarray(speeds, dtype=float)
     if density_kg_m3 is None:
         density_kg_m3 = float(tm.density_kg_m3[0]) if tm is not None else 1.225
@@ -150,12 +153,16 @@ def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatri
     def loads_at(V):
         return AerodynamicLoads(surfaces, density_kg_m3, V, coupling.loads(V) if coupling else None)
 
-    sweep = pk_sweep(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic],
-                     labels=[lab for lab, e in zip(model.labels, elastic) if e], C_start=D)
+    labels = [lab for lab, e in zip(model.labels, elastic) if e]
+    if refined:
+        sweep = pk_sweep_refined(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic], labels=labels,
+                                 C_start=D, keep=keep)
+    else:
+        sweep = pk_sweep(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic], labels=labels, C_start=D)
     V_F, f_F, j = sweep.flutter_point()
     whirl = ()
     if j is not None:
-        i = int(np.argmin(np.abs(speeds - V_F)))
+        i = int(np.argmin(np.abs(sweep.airspeed_m_s - V_F)))
         whirl = tuple(hub_whirl(model, sweep.vectors[i, :, j]))
     return AircraftFlutter(sweep, V_F, f_F, sweep.labels[j] if j is not None else None,
                            tm.label if tm is not None else None,
