@@ -140,6 +140,9 @@ def cmd_identify(args) -> int:
              + (f"{100 * tm.isotropy_error[k]:.3f} %" if math.isfinite(tm.isotropy_error[k])
                 else "not measured (fast method; --check-isotropy measures it)"))
     _err(tm.derivatives().table())
+    if "fast_fallback" in tm.settings:
+        _err(f"tmflutter: note: {tm.settings['fast_fallback']}: a response tail of the fast method did not fit "
+             "decaying modes there")
     _err(f"wrote {args.output}")
     failed = self_check_failures(tm)
     if failed:
@@ -864,7 +867,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timestep", type=_positive_float, help="simulation time step [s] (default: from the file)")
     _add_method(p)
     p.add_argument("--check-isotropy", action="store_true", help="fast method: pulse z and ψ too and measure the "
-                   "isotropy error (H still takes those columns from the isotropy; the full method always does)")
+                   "isotropy error (H still takes those columns from the isotropy; the full method always measures it)")
     p.add_argument("--jobs", type=_jobs, default=1, help="worker processes for the pulse runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("-o", "--output", required=True, help="output HDF5 file")

@@ -490,7 +490,8 @@ def identify(cases: Case | Sequence[Case], jobs: int = 1, progress: bool = False
     extrapolated = prop.hub.flapping
     mirrored = mirrored_pulses(prop)
     # per density a reference and six DOFs at two amplitudes; a flapping hub's half step: 7 with air
-    # (13 with mirrored pulses); the fast method pulses four DOFs (θ twice, or each twice if mirrored)
+    # (13 with mirrored pulses); the fast method pulses four DOFs (six with the isotropy check), y and θ
+    # again on cut records (or each twice if mirrored); an operating point fallen back adds the full's
     pulsed = 6 if settings.isotropy_check else len(FAST_DOFS)  # (the fast method's)
     per_density = (1 + (2 * pulsed if mirrored else pulsed + len(LINEARITY_DOFS))) if settings.method == "fast" else 13
     first_amplitude = (1 + (2 * pulsed if mirrored else pulsed)) if settings.method == "fast" else (13 if mirrored else 7)

@@ -265,10 +265,16 @@ def combine_operating_points(parts: list[TransferMatrix], inputs_sha256: str) ->
     if not parts:
         raise InputError("no transfer matrix to combine")
     first = parts[0]
+
+    def common(settings: dict) -> dict:  # what the operating points share: all but their own fallbacks
+        return {k: v for k, v in settings.items() if k != "fast_fallback"}
+
     for p in parts[1:]:
-        same = (p.propeller, p.variant, p.blades, p.aero_model, p.settings, p.trim) == \
-            (first.propeller, first.variant, first.blades, first.aero_model, first.settings, first.trim)
+        same = (p.propeller, p.variant, p.blades, p.aero_model, common(p.settings), p.trim) == \
+            (first.propeller, first.variant, first.blades, first.aero_model, common(first.settings), first.trim)
         if not same or not np.array_equal(p.omega_rad_s, first.omega_rad_s):
             raise InputError(f"cannot combine {p.label} with {first.label}: different configurations or settings")
     stacked = {name: np.concatenate([np.asarray(getattr(p, name)) for p in parts]) for name in _PER_OPERATING_POINT}
-    return replace(first, **stacked, inputs_sha256=inputs_sha256)
+    fallbacks = [p.settings["fast_fallback"] for p in parts if "fast_fallback" in p.settings]
+    settings = dict(common(first.settings), **({"fast_fallback": "; ".join(fallbacks)} if fallbacks else {}))
+    return replace(first, **stacked, settings=settings, inputs_sha256=inputs_sha256)

@@ -252,12 +252,17 @@ def test_the_refinement_marks_every_interval_that_may_reach_zero():
     assert np.all(dip >= 0.0)
     zeta = np.column_stack([clear, crossing, dip, hump])
     mac = np.ones((len(V) - 1, 4))
-    marked = refine_intervals(zeta[:, :1], mac[:, :1])
+    marked = refine_intervals(V, zeta[:, :1], mac[:, :1])
     assert not marked.any()
     for j in (1, 2, 3):
-        marked = refine_intervals(zeta[:, [0, j]], mac[:, [0, j]])
+        marked = refine_intervals(V, zeta[:, [0, j]], mac[:, [0, j]])
         assert marked[5], j  # the interval 25–30 m/s
         assert marked.sum() <= 3, (j, marked)
     turned = mac[:, :1].copy()
     turned[7] = 0.5
-    assert np.flatnonzero(refine_intervals(zeta[:, :1], turned)).tolist() == [7]
+    assert np.flatnonzero(refine_intervals(V, zeta[:, :1], turned)).tolist() == [7]
+    # unequal steps (a kept airspeed among the coarse ones): the wide first interval's dip is seen
+    uneven = np.array([0.0, 4.0, 5.0, 10.0, 15.0])
+    parabola = 0.01 * (uneven - 2.0) ** 2 - 0.01  # below zero on 1–3 m/s, positive at every sample
+    assert np.all(parabola >= 0.0)
+    assert refine_intervals(uneven, parabola[:, None], np.ones((4, 1)))[0]

@@ -499,18 +499,22 @@ REFINE_STRIDE = 5
 REFINE_MAC = 0.9
 
 
-def refine_intervals(zeta: np.ndarray, mac: np.ndarray) -> np.ndarray:
-    """Which intervals of a coarse sweep to fill in: ``zeta`` (n_coarse, m) the damping ratios at
-    the coarse speeds, ``mac`` (n_coarse − 1, m) each mode's shape correlation across each interval.
-    Returns (n_coarse − 1,) bool."""
+def refine_intervals(V: np.ndarray, zeta: np.ndarray, mac: np.ndarray) -> np.ndarray:
+    """Which intervals of a coarse sweep to fill in: ``V`` (n_coarse,) the coarse speeds (any
+    spacing), ``zeta`` (n_coarse, m) the damping ratios there, ``mac`` (n_coarse − 1, m) each mode's
+    shape correlation across each interval.  Returns (n_coarse − 1,) bool."""
+    V = np.asarray(V, dtype=float)
+    h = np.diff(V)[:, None]
     lo, hi = np.minimum(zeta[:-1], zeta[1:]), np.maximum(zeta[:-1], zeta[1:])
     crossing = (zeta[:-1] >= 0.0) != (zeta[1:] >= 0.0)
-    second = np.abs(zeta[2:] - 2.0 * zeta[1:-1] + zeta[:-2]) if len(zeta) >= 3 else np.zeros((0,) + zeta.shape[1:])
-    curvature = np.zeros_like(lo)  # the larger second difference at either end of each interval
-    if len(second):
+    curvature = np.zeros_like(lo)  # |ζ''| from the divided differences at either end of each interval
+    if len(zeta) >= 3:
+        slope = np.diff(zeta, axis=0) / h
+        second = np.abs(2.0 * np.diff(slope, axis=0) / (h[1:] + h[:-1]))
         curvature[:-1] = second
         curvature[1:] = np.maximum(curvature[1:], second)
-    may_reach_zero = (lo - 0.5 * curvature < 0.0) & (hi + 0.5 * curvature >= 0.0)
+    margin = 0.5 * h**2 * curvature  # four times the chord's miss h² |ζ''| / 8
+    may_reach_zero = (lo - margin < 0.0) & (hi + margin >= 0.0)
     return np.any(crossing | may_reach_zero | (mac < REFINE_MAC), axis=1)
 
 
@@ -538,7 +542,7 @@ def pk_sweep_refined(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airs
     P = {int(i): coarse.p[k] for k, i in enumerate(coarse_idx)}
     W = {int(i): coarse.vectors[k] for k, i in enumerate(coarse_idx)}
     clamped = {int(i): int(coarse.clamped[k]) for k, i in enumerate(coarse_idx)}
-    for k in np.flatnonzero(refine_intervals(coarse.damping_ratio, mac)):
+    for k in np.flatnonzero(refine_intervals(coarse.airspeed_m_s, coarse.damping_ratio, mac)):
         a, b = int(coarse_idx[k]), int(coarse_idx[k + 1])
         p_prev, vec_prev = coarse.p[k], coarse.vectors[k].T
         for i in range(a + 1, b + 1):

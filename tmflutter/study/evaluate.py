@@ -123,7 +123,7 @@ def evaluate_configuration(tm: TransferMatrix, pylon_model: PylonModel, aircraft
         critical_whirl=vertex.critical_whirl, V_F_m_s=V_F, flutter_frequency_hz=f_F, flutter_mode=mode,
         V_max_m_s=float(speeds[-1]), derivatives={n: float(d.values[n][reference_index]) for n in PITCH_DERIVATIVES},
         collective_deg=float(tm.collective_rad[reference_index] / DEG_TO_RAD),
-        linearity_error=float(np.max(tm.linearity_error)), isotropy_error=float(np.max(tm.isotropy_error)),
+        linearity_error=float(np.max(tm.linearity_error)), isotropy_error=_largest_measured(tm.isotropy_error),
         inputs_sha256=tm.inputs_sha256, aero_model=tm.aero_model, thrust_N=float(tm.thrust_N[reference_index]),
         torque_Nm=float(tm.torque_Nm[reference_index])), times
 
@@ -210,6 +210,12 @@ def _wingtip_model(parameters: str, parameters_sha256: str, scale: float, rotor:
     return build_aircraft(parameters, dict(rotor), scale)
 
 
+def _largest_measured(errors: np.ndarray) -> float:
+    """The largest self-check value measured (NaN: none was — the fast method's isotropy)."""
+    errors = np.asarray(errors, dtype=float)
+    return float(np.nanmax(errors)) if np.isfinite(errors).any() else math.nan
+
+
 def _least_damping(V: np.ndarray, zeta: np.ndarray, at: float) -> float:
     i = np.flatnonzero(np.isclose(V, at, rtol=0.0, atol=1e-6))
     return float(np.min(zeta[i[0]])) if i.size else math.nan
@@ -249,7 +255,7 @@ def evaluate_wingtip(tm: TransferMatrix, parameters: str, parameters_sha256: str
         engine_damping_at_collective_airspeed=(_least_damping(speeds, zeta[:, engine], collective_airspeed_m_s)
                                                if engine.any() else math.nan),
         V_min_m_s=float(speeds[0]), V_max_m_s=float(speeds[-1]),
-        linearity_error=float(np.max(tm.linearity_error)), isotropy_error=float(np.max(tm.isotropy_error)),
+        linearity_error=float(np.max(tm.linearity_error)), isotropy_error=_largest_measured(tm.isotropy_error),
         inputs_sha256=tm.inputs_sha256,
         sweep={"airspeed_m_s": speeds.tolist(), "labels": list(sweep.labels), "damping_ratio": zeta.tolist(),
                "frequency_hz": freq.tolist()})

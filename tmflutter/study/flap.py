@@ -43,7 +43,16 @@ def run_tally(count: str, st: dict) -> str:
     """The report line of a study run: ``count`` (e.g. "12 hubs"), identifications, wall time."""
     return (f"{count}; {st.get('identifications_computed', 0)} identifications computed, "
             f"{st.get('identifications_reused', 0)} reused; wall time {st.get('wall_s', math.nan):.1f} s "
-            f"({st.get('workers', '')}).")
+            f"({st.get('workers', '')}).{fallback_note(st)}")
+
+
+def fallback_note(st: dict) -> str:
+    """The report's word on operating points the fast method handed to the full one (empty if none)."""
+    fallen = st.get("fast_fallbacks") or {}
+    if not fallen:
+        return ""
+    return (f" {len(fallen)} configurations identified in part by the full method (a response tail of the fast "
+            "one did not fit decaying modes): " + "; ".join(f"{k}: {v}" for k, v in sorted(fallen.items())) + ".")
 
 
 def rows_csv(columns: tuple, rows) -> str:

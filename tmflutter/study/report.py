@@ -8,6 +8,7 @@ from pathlib import Path
 from .. import __version__
 from ..conventions import BLADE_MODELS
 from ..io.files import save_figure, write_json, write_text
+from .flap import fallback_note
 from .table import ANTISYMMETRY_LIMIT, CHART_DERIVATIVES, SensitivityTable
 
 
@@ -74,9 +75,11 @@ def report(table: SensitivityTable, ctx: dict) -> str:
     lines += ["", "## Self-checks", ""]
     worst_lin = max((r.result.linearity_error for r in table.rows), default=math.nan)
     measured = [r.result.isotropy_error for r in table.rows if math.isfinite(r.result.isotropy_error)]
-    iso = (f"largest isotropy error {100 * max(measured):.3f} % over the {len(measured)} configurations that measure it "
-           "(the fast method takes z and ψ from the isotropy and checks it on the nominal)"
-           if measured else "isotropy not measured")
+    unmeasured = len(table.rows) - len(measured)
+    iso = ((f"largest isotropy error {100 * max(measured):.3f} % over the {len(measured)} configurations that "
+            "measure it" if measured else "isotropy not measured")
+           + (f" (in {unmeasured} others the fast method takes z and ψ from the isotropy, which the study checks on "
+              "its nominal)" if unmeasured else ""))
     lines.append(f"Largest linearity error {100 * worst_lin:.3f} % over all identifications; {iso}.")
     if table.failures:
         lines += ["", "## Failed configurations", ""]
@@ -88,7 +91,7 @@ def report(table: SensitivityTable, ctx: dict) -> str:
                   f"{st.get('identifications_reused', 0)} reused from the cache; "
                   f"{st.get('evaluations_computed', 0)} evaluations computed, "
                   f"{st.get('evaluations_reused', 0)} reused; wall time {st.get('wall_s', 0.0):.1f} s "
-                  f"({st.get('workers', '')})."]
+                  f"({st.get('workers', '')}).{fallback_note(st)}"]
     return "\n".join(lines) + "\n"
 
 

@@ -150,6 +150,8 @@ class StudyRun:
             return
         tm = combine_operating_points([self.identified[t.key] for t in tasks], inputs_digest([t.case for t in tasks]))
         write_transfer_matrix(self.tm_dir / f"{config.name}.h5", tm)
+        if "fast_fallback" in tm.settings:
+            self.stats.setdefault("fast_fallbacks", {})[config.name] = tm.settings["fast_fallback"]
         study, inputs = self.study, self.inputs
         if study.kind == "wingtip":
             self.wingtip_done(config, tm)

@@ -72,14 +72,23 @@ def study_tasks(study: Study, inputs: StudyInputs) -> tuple[dict, dict]:
 
 def _with_isotropy_checks(study: Study, tasks: dict) -> dict:
     """The fast method's six-DOF self-check (``isotropy_check``) on the identifications of the
-    study's first nominal configuration of each blade model — and on every other configuration's
-    identification of the same case, which stays shared."""
+    study's first nominal configuration of each blade model — and on every configuration that shares
+    one of its identifications (which stays shared), all of that configuration's operating points
+    alike (they combine into one file of one settings)."""
+    digests = {c: {t.inputs_sha256 for t in ts if t.case.settings.method == "fast"} for c, ts in tasks.items()}
     checked = set()
     for blades in dict.fromkeys(c.blades for c in study.configurations):
         first = next((c for c in study.configurations if c.blades == blades and c.variant == "nominal" and tasks[c]),
                      None)
         if first is not None:
-            checked |= {t.inputs_sha256 for t in tasks[first] if t.case.settings.method == "fast"}
+            checked |= digests[first]
+    grown = True
+    while grown:  # to the closure: a configuration sharing any checked identification is checked whole
+        grown = False
+        for c, d in digests.items():
+            if d & checked and not d <= checked:
+                checked |= d
+                grown = True
 
     def check(task):
         settings = replace(task.case.settings, isotropy_check=True)
