@@ -38,21 +38,29 @@ def test_fast_equals_full(name, blades):
     assert "method" not in full.settings  # the default: files as before
 
 
-def test_the_modal_tail_is_the_rest_of_the_transform():
-    """A sum of decaying oscillations and a real pole cut at 0.3 s: the cut transform plus the
-    fitted tail equals the transform of the signal run 60 times longer (brute force) to 1e-9."""
-    dt, n_long = 1e-4, 180_000
+def _tail_against_brute_force(poles, dt: float, n_long: int, n: int) -> tuple[float, float]:
+    """A sum of decaying modes (pole, amplitude) on six channels, cut after ``n`` steps: the largest
+    error of the cut transform plus the fitted tail, and of the cut transform alone, against the
+    transform of the signal run ``n_long`` steps (brute force), relative to its largest entry."""
     t = np.arange(n_long) * dt
-    poles = [(-3.0 + 2j * math.pi * 4.0, 1.0), (-8.0 + 2j * math.pi * 11.0, 0.4), (-20.0 + 0j, 0.2)]
     y = sum(a * np.exp(p * t).real for p, a in poles)
     signal = np.column_stack([y, 0.5 * y, np.zeros_like(y), y, -y, 0.1 * y])
     omega = 2 * math.pi * np.arange(0.0, 20.25, 0.25)
     kernel = np.exp(-1j * np.outer(omega, t))
     exact = kernel @ signal
-    n = 3000
-    cut = kernel[:, :n] @ signal[:n] + modal_tail(signal[:n], dt, omega, 0.02)
-    assert np.max(np.abs(cut - exact)) <= 1e-9 * np.max(np.abs(exact))
-    assert np.max(np.abs(kernel[:, :n] @ signal[:n] - exact)) > 1e-2 * np.max(np.abs(exact))  # the tail matters
+    cut = kernel[:, :n] @ signal[:n]
+    scale = np.max(np.abs(exact))
+    tail = modal_tail(signal[:n], dt, omega, 0.02)
+    return np.max(np.abs(cut + tail - exact)) / scale, np.max(np.abs(cut - exact)) / scale
+
+
+def test_the_modal_tail_is_the_rest_of_the_transform():
+    """A sum of decaying oscillations and a real pole cut at 0.3 s: the cut transform plus the
+    fitted tail equals the transform of the signal run 60 times longer (brute force) to 1e-9."""
+    poles = [(-3.0 + 2j * math.pi * 4.0, 1.0), (-8.0 + 2j * math.pi * 11.0, 0.4), (-20.0 + 0j, 0.2)]
+    with_tail, without = _tail_against_brute_force(poles, 1e-4, 180_000, 3000)
+    assert with_tail <= 1e-9
+    assert without > 1e-2  # the tail matters
 
 
 def test_the_two_methods_never_share_a_cache_entry(tmp_path):
@@ -146,17 +154,8 @@ def test_a_mode_above_the_decimated_rate_is_not_aliased_into_the_tail():
     """A stiff flap hinge rings at ~700 Hz, above the Nyquist rate of the tail fit's decimated
     samples (window of 0.3 s at 2e-4 s, decimated fivefold: 500 Hz): the fit is checked against
     every sample and refitted at a finer rate, so the tail still equals the brute-force transform."""
-    dt, n_long = 2e-4, 60_000
-    t = np.arange(n_long) * dt
     poles = [(-3.0 + 2j * math.pi * 4.0, 1.0), (-40.0 + 2j * math.pi * 712.0, 0.8), (-20.0 + 0j, 0.2)]
-    y = sum(a * np.exp(p * t).real for p, a in poles)
-    signal = np.column_stack([y, 0.5 * y, np.zeros_like(y), y, -y, 0.1 * y])
-    omega = 2 * math.pi * np.arange(0.0, 20.25, 0.25)
-    kernel = np.exp(-1j * np.outer(omega, t))
-    exact = kernel @ signal
-    n = 1500
-    cut = kernel[:, :n] @ signal[:n] + modal_tail(signal[:n], dt, omega, 0.02)
-    assert np.max(np.abs(cut - exact)) <= 1e-9 * np.max(np.abs(exact))
+    assert _tail_against_brute_force(poles, 2e-4, 60_000, 1500)[0] <= 1e-9
 
 
 def test_an_operating_point_whose_tail_does_not_fit_falls_back_to_the_full_method(monkeypatch):
