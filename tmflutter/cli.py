@@ -506,6 +506,52 @@ def cmd_aircraft(args) -> int:
     return 1 if early else 0
 
 
+def cmd_explain(args) -> int:
+    """The flutter point's gradient with the derivatives, or a change against a reference split into
+    the derivatives' shares (issue 18)."""
+    from .analysis.explain import aircraft_gradient, derivatives_at, explanation, pylon_gradient
+    from .io.hdf5 import read_aircraft_model
+    from .inputs.pylon import PylonModel
+    if args.plot:
+        _check_plot_path(args.plot, args)
+    what = "the pylon model" if args.model == "pylon" else "the aircraft"
+    tm = _analysable(args.file, what)
+    ref = _analysable(args.reference, what) if args.reference else None
+    if args.model == "pylon":
+        pylon = PylonModel.from_toml(args.pylon_model)
+        for t, path in ((tm, args.file), (ref, args.reference)):
+            if t is not None:
+                _check_op(args.op, t, path)
+        solve = lambda t: pylon_gradient(t, pylon, args.op)  # noqa: E731
+        at = lambda t, g: derivatives_at(t, g.airspeed_m_s, args.op)  # noqa: E731
+    else:
+        aircraft = read_aircraft_model(args.aircraft_model)
+        solve = lambda t: aircraft_gradient(aircraft, t)  # noqa: E731
+        at = lambda t, g: derivatives_at(t, g.airspeed_m_s)  # noqa: E731
+    out = explanation(solve, at, tm, ref)
+    _finish(args, out, (lambda: _plot_explain(out)) if args.plot else None)
+    if not args.json:
+        symbol, unit = ("ω_stab", "rad/s") if args.model == "pylon" else ("V_F", "m/s")
+        _err(f"{tm.label} on {what}: {symbol} = {out['value']:.6g} {unit} (critical root {out['frequency_hz']:.4g} Hz, "
+             f"derivatives at {out['airspeed_m_s']:.5g} m/s)")
+        if ref is None:
+            _err(f"{'derivative':<11}{'C':>14}{'∂/∂C [' + unit + ']':>18}")
+            for n, g in sorted(out["gradient"].items(), key=lambda kv: -abs(kv[1] * out["derivatives"][kv[0]])):
+                _err(f"{n:<11}{out['derivatives'][n]:14.6g}{g:18.6g}")
+        else:
+            _err(f"against {args.reference} ({symbol} = {out['reference_value']:.6g} {unit}): Δ{symbol} = "
+                 f"{out['actual_change']:+.6g} {unit}, linear {out['linear_change']:+.6g}, residual {out['residual']:+.3g}")
+            _err(f"{'derivative':<11}{'ΔC':>14}{'share [' + unit + ']':>16}")
+            for n, c in sorted(out["contributions"].items(), key=lambda kv: -abs(kv[1]))[:8]:
+                _err(f"{n:<11}{out['changes'][n]:14.6g}{c:16.6g}")
+    return 0
+
+
+def _plot_explain(out: dict):
+    from .present.plots import plot_explain
+    return plot_explain(out)
+
+
 def cmd_sensitivity(args) -> int:
     from datetime import datetime, timezone
     from .io.files import ensure_directory
@@ -567,6 +613,8 @@ def cmd_sensitivity(args) -> int:
     if study.kind == "wingtip":
         context["aircraft"] = inputs.aircraft_parameters.stem
         return _wingtip_outputs(args, table, out, context)
+    from .study.explain import decomposition_lines
+    context["decomposition"] = decomposition_lines(table, inputs, out / "transfer_matrices")
     paths = write_outputs(table, out, context)
     _err(f"{st['identifications_computed']} identifications computed, {st['identifications_reused']} reused; "
          f"{st['evaluations_computed']} evaluations computed, {st['evaluations_reused']} reused; "
@@ -892,6 +940,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--op", type=int, default=0, help="operating point of the file (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
     p.set_defaults(func=cmd_pylon)
+
+    p = sub.add_parser("explain", help="why ω_stab or V_F is what it is: its gradient with the propeller derivatives, "
+                       "or a change against a reference split into the derivatives' shares")
+    p.add_argument("file", help="transfer-matrix HDF5 file (the aircraft: at several airspeeds)")
+    p.add_argument("--reference", metavar="NOMINAL.h5", help="decompose the change against this file")
+    p.add_argument("--model", choices=("pylon", "aircraft"), default="pylon",
+                   help="the pylon's vertex ω_stab or the aircraft's flutter speed V_F (default: pylon)")
+    p.add_argument("--pylon-model", help="pylon TOML file or shipped name (default: pylon)")
+    p.add_argument("--aircraft-model", help="aircraft model file or shipped name (default: generic_turboprop)")
+    p.add_argument("--op", type=int, default=0, help="operating point of the file for the pylon (default 0)")
+    p.add_argument("--plot", help="bar chart of the shares or of the gradient (PNG/PDF/SVG)")
+    p.add_argument("--json", action="store_true", help="print JSON on stdout")
+    p.set_defaults(func=cmd_explain)
 
     p = sub.add_parser("aircraft", help="p-k flutter sweep of the generic twin turboprop with the propeller")
     p.add_argument("file", nargs="?", help="transfer-matrix HDF5 file (at several airspeeds)")

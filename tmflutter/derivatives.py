@@ -31,7 +31,7 @@ ISOTROPY_PAIRS = (("Cz_psi", "Cy_theta", 1.0), ("Cy_psi", "Cz_theta", -1.0), ("C
                   ("Cm_r", "Cn_q", -1.0), ("Cn_r", "Cm_q", 1.0))
 
 
-def _index(name: str) -> tuple[int, int, bool]:
+def derivative_index(name: str) -> tuple[int, int, bool]:
     """(row, column, is_rate) of a derivative name in H."""
     row, wrt = name[1], name.split("_", 1)[1]
     if wrt in _COL:
@@ -93,7 +93,7 @@ def derivatives_from_matrices(H0: np.ndarray, H1: np.ndarray, airspeed, density,
     S, D, R = math.pi * radius**2, 2.0 * radius, radius
     out = {}
     for name in ALL_DERIVATIVES:
-        i, j, rate = _index(name)
+        i, j, rate = derivative_index(name)
         norm = q * S * (D if i >= 3 else 1.0)
         out[name] = (H1[:, i, j] * airspeed / R if rate else H0[:, i, j]) / norm
     return out

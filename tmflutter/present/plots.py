@@ -436,3 +436,29 @@ def plot_wingtip_sweeps(rows, title: str, f_max_hz: float = 25.0):
     axes[0, 0].legend(fontsize=6, loc="upper left")
     fig.suptitle(title, fontsize=10)
     return fig
+
+
+def plot_explain(out: dict, ax=None):
+    """``tmflutter explain``: each derivative's contribution to the change against a reference (with
+    the actual change and the residual), or, for one configuration, the gradient times the
+    derivative's own size (the change a 100 % change of it would make, to first order)."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 4.5), constrained_layout=True)
+    unit = "rad/s" if out["quantity"] == "omega_stab_rad_s" else "m/s"
+    symbol = "ω_stab" if out["quantity"] == "omega_stab_rad_s" else "V_F"
+    if "contributions" in out:
+        names = sorted(out["contributions"], key=lambda n: -abs(out["contributions"][n]))[:10]
+        values = [out["contributions"][n] for n in names] + [out["residual"], out["actual_change"]]
+        labels = names + ["residual", "actual Δ"]
+        ax.set_ylabel(f"share of Δ{symbol} [{unit}]")
+    else:
+        scaled = {n: out["gradient"][n] * out["derivatives"][n] for n in out["gradient"]}
+        names = sorted(scaled, key=lambda n: -abs(scaled[n]))[:10]
+        values, labels = [scaled[n] for n in names], names
+        ax.set_ylabel(f"∂{symbol}/∂C × C [{unit}]")
+    colors = ["C0"] * (len(labels) - 2) + ["0.6", "C3"] if "contributions" in out else ["C0"] * len(labels)
+    ax.bar(range(len(values)), values, color=colors)
+    ax.set_xticks(range(len(values)), labels, rotation=45, ha="right", fontsize=8)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_title(f"{out['model']}: {symbol} = {out['value']:.4g} {unit}", fontsize=10)
+    return ax

@@ -81,6 +81,7 @@ def report(table: SensitivityTable, ctx: dict) -> str:
            + (f" (in {unmeasured} others the fast method takes z and ψ from the isotropy, which the study checks on "
               "its nominal)" if unmeasured else ""))
     lines.append(f"Largest linearity error {100 * worst_lin:.3f} % over all identifications; {iso}.")
+    lines += list(ctx.get("decomposition", ()))
     if table.failures:
         lines += ["", "## Failed configurations", ""]
         lines += [f"- {name}: {why}" for name, why in table.failures.items()]

@@ -127,6 +127,38 @@ class AircraftFlutter:
         return plot_vg(self, axes=axes, damping=damping)
 
 
+@dataclass(frozen=True)
+class AircraftProblem:
+    """The aircraft's p-k problem: unit modal mass, damping (structural and gyroscopic) and
+    stiffness, the generalized loads at an airspeed, the in-vacuo starts of the elastic modes."""
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    coupling: "PropellerCoupling | None"
+    surfaces: ReducedFrequencyTable
+    density_kg_m3: float
+    p_start: np.ndarray
+    labels: list
+
+    @classmethod
+    def build(cls, model: AircraftModel, tm: TransferMatrix | None = None, density_kg_m3: float | None = None,
+              allow_extrapolation: bool = False) -> "AircraftProblem":
+        if density_kg_m3 is None:
+            density_kg_m3 = float(tm.density_kg_m3[0]) if tm is not None else 1.225
+        coupling = PropellerCoupling(model, tm, allow_extrapolation) if tm is not None else None
+        elastic = ~np.asarray(model.rigid)
+        omega = model.omega_rad_s
+        K = np.diag(np.where(elastic, omega**2, 0.0))
+        D = model.structural_damping
+        return cls(np.eye(model.n_modes), D + model.gyroscopic, K, D, coupling, ReducedFrequencyTable(model.surfaces()),
+                   float(density_kg_m3), 1j * omega[elastic], [lab for lab, e in zip(model.labels, elastic) if e])
+
+    def loads_at(self, V: float) -> AerodynamicLoads:
+        return AerodynamicLoads(self.surfaces, self.density_kg_m3, V, self.coupling.loads(V) if self.coupling else None)
+
+
 def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatrix | None = None,
                      density_kg_m3: float | None = None, allow_extrapolation: bool = False,
                      refined: bool = False, keep: np.ndarray | None = None) -> AircraftFlutter:
@@ -136,29 +168,16 @@ def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatri
     where a damping may cross zero (``pk_sweep_refined``; the speeds in ``keep`` always), the same
     flutter point; the sweep then holds the speeds solved."""
     speeds = np.asarray(speeds, dtype=float)
-    if density_kg_m3 is None:
-        density_kg_m3 = float(tm.density_kg_m3[0]) if tm is not None else 1.225
-    coupling = PropellerCoupling(model, tm, allow_extrapolation) if tm is not None else None
-    if coupling is not None:
+    problem = AircraftProblem.build(model, tm, density_kg_m3, allow_extrapolation)
+    if problem.coupling is not None:
         for V in (speeds[0], speeds[-1]):
-            coupling.check(V)
-    elastic = ~np.asarray(model.rigid)
-    omega = model.omega_rad_s
-    n = model.n_modes
-    M = np.eye(n)
-    K = np.diag(np.where(elastic, omega**2, 0.0))
-    D = model.structural_damping
-    surfaces = ReducedFrequencyTable(model.surfaces())
-
-    def loads_at(V):
-        return AerodynamicLoads(surfaces, density_kg_m3, V, coupling.loads(V) if coupling else None)
-
-    labels = [lab for lab, e in zip(model.labels, elastic) if e]
+            problem.coupling.check(V)
+    M, C, K, D, loads_at = problem.M, problem.C, problem.K, problem.D, problem.loads_at
     if refined:
-        sweep = pk_sweep_refined(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic], labels=labels,
+        sweep = pk_sweep_refined(M, C, K, loads_at, speeds, problem.p_start, labels=problem.labels,
                                  C_start=D, keep=keep)
     else:
-        sweep = pk_sweep(M, D + model.gyroscopic, K, loads_at, speeds, 1j * omega[elastic], labels=labels, C_start=D)
+        sweep = pk_sweep(M, C, K, loads_at, speeds, problem.p_start, labels=problem.labels, C_start=D)
     V_F, f_F, j = sweep.flutter_point()
     whirl = ()
     if j is not None:
