@@ -334,6 +334,20 @@ def _check_died_out(response: np.ndarray, job: RunJob) -> None:
                            "it does not")
 
 
+_BLAS = []
+
+
+def _one_blas_thread():
+    """The tail fit on one BLAS thread wherever it runs: its SVD and least squares amplify the order
+    of summation (the conditioning of the pencil), and a worker (one thread) and the main process (as
+    many as cores) must fit the same tail — 3.6e-11 of H apart otherwise (the study's serial, pool and
+    Dask runs agree to 1e-12)."""
+    if not _BLAS:
+        from threadpoolctl import ThreadpoolController
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0].limit(limits=1, user_api="blas")
+
+
 class TailFitError(SimulationError):
     """A fast run's response tail does not fit decaying modes: its operating point is identified by
     the full method instead (the file records it)."""
@@ -357,7 +371,8 @@ def modal_tail(response: np.ndarray, dt: float, omega: np.ndarray, pulse_end_s: 
     # stiff flap hinge rings at ~700 Hz): the fit must reproduce every sample of the window
     dec = max(1, window.shape[0] // TAIL_SAMPLES)
     while True:
-        fit = matrix_pencil(window[::dec][:, active].T, dt * dec, TAIL_ORDER)
+        with _one_blas_thread():
+            fit = matrix_pencil(window[::dec][:, active].T, dt * dec, TAIL_ORDER)
         # a pole that does not decay but carries no energy is the fit's rounding; one that carries
         # some would make the tail infinite: the record is too short or the response is not free
         lasting = fit.p.real >= 0.0
