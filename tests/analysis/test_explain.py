@@ -129,3 +129,17 @@ def test_the_quick_study_report_splits_every_change(quick_study_dir):
         if cells[6] != "—":
             actual = float(row["V_F_m_s"]) - float(nominal["V_F_m_s"])
             assert float(cells[6]) == pytest.approx(actual, rel=1e-3, abs=1e-6)
+
+
+def test_explain_refuses_what_it_cannot_explain(tmp_path, capsys):
+    """One line and exit 2: an aircraft from one airspeed, an operating point the file does not hold,
+    a plot path of an unknown type (nothing written)."""
+    from tmflutter.cli import main
+    path = REFERENCE / "g5_rigid_unsteady.h5"
+    for argv, message in (([str(path), "--model", "aircraft"], "two or more airspeeds"),
+                          ([str(path), "--op", "2"], "--op 2 is out of range"),
+                          ([str(path), "--plot", str(tmp_path / "bars.xyz")], "must end in .png, .pdf or .svg")):
+        assert main(["explain", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "bars.xyz").exists()
