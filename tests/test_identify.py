@@ -88,10 +88,11 @@ def test_every_rigid_variant_matches_direct_strip_theory(g5, variants):
 
 
 def test_every_rigid_variant_trims(g5, variants):
-    """All 16 rigid configurations of SPEC §5 build and trim to windmilling."""
+    """All 16 rigid configurations of SPEC §5 and the geometric sweep (issue 18) build and trim to
+    windmilling."""
     prop, settings = g5
     rigid = [v for v in variants.values() if "rigid" in v.blades]
-    assert len(rigid) == 16
+    assert len(rigid) == 17 and "sweep_geometric_plus" in {v.name for v in rigid}
     for variant in rigid:
         p = variant.apply(prop, "rigid")
         trim = trim_rotor(case(p, settings, "rigid", "quasi-steady"))

@@ -27,7 +27,7 @@ from .conventions import DOF_NAMES
 from .derivatives import fit_derivatives, isotropy_error
 from .errors import InputError, SimulationError
 from .inputs.case import Case
-from .inputs.propeller import Airfoil, Hub, OperatingPoint, Propeller
+from .inputs.propeller import Airfoil, Blade, Hub, OperatingPoint, Propeller
 from .inputs.settings import IdentificationSettings
 from .model.inflow import SteadyInflow
 from .model.mjmodel import CompiledModel, build_model
@@ -434,6 +434,7 @@ def inputs_digest(cases: Case | Sequence[Case]) -> str:
     propeller["hub"] = {k: v for k, v in propeller["hub"].items() if k in HUB_BASE_FIELDS or v != defaults[k]}
     # likewise the fields added with powered trims (SPEC §10) at their defaults
     propeller["airfoil"] = _without_defaults(propeller["airfoil"], Airfoil, ("alpha_limit_rad",))
+    propeller["blade"] = _without_defaults(propeller["blade"], Blade, ("sweep_kind",))  # (issue 18)
     propeller["reference"] = _without_defaults(propeller["reference"], OperatingPoint, ("trim", "trim_target"))
     points = [_without_defaults(asdict(c.operating_point), OperatingPoint, ("trim", "trim_target")) for c in cases]
     payload = {"propeller": propeller, "operating_points": points,

@@ -120,7 +120,8 @@ def test_csv_has_the_spec_columns_and_round_trips():
 def test_studies(variants):
     paper = Study.named("paper", variants)
     blades = [c.blades for c in paper.configurations]
-    assert blades.count("rigid") == 16 and blades.count("elastic") == 22          # SPEC §5
+    # SPEC §5 and the geometric sweep's two rows (issue 18)
+    assert blades.count("rigid") == 17 and blades.count("elastic") == 23
     assert paper.airspeed_factors == (0.25, 0.5, 0.75, 1.0, 1.2) and paper.reference_index == 3
     quick = Study.named("quick", variants)
     assert set(quick.configurations) < set(paper.configurations) and quick.settings_overrides

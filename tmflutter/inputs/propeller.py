@@ -177,6 +177,9 @@ class Twist:
         return out
 
 
+SWEEP_KINDS = ("aerodynamic", "geometric")
+
+
 @dataclass(frozen=True)
 class BladeElastic:
     """Stiffness of the elastic blade and how it is discretized.
@@ -244,8 +247,10 @@ class Blade:
     torsion_radius_of_gyration_over_chord : float
         Section mass radius of gyration about the quarter-chord axis, over the chord [-].
     sweep_m : float
-        Chordwise offset coefficient s: each section's aerodynamic points move s (r/R)² toward
-        the trailing edge [m].
+        Chordwise offset coefficient s: each section moves s (r/R)² toward the trailing edge [m].
+    sweep_kind : {"aerodynamic", "geometric"}
+        What moves: the aerodynamic points only (SPEC §5), or the whole section — its mass, the
+        elastic and torsion axis (the chain's hinges) and the aerodynamic points — a curved blade.
     elastic : BladeElastic or None
         Stiffness data for the elastic blade model.
     """
@@ -258,6 +263,7 @@ class Blade:
     torsion_radius_of_gyration_over_chord: float = 0.25
     sweep_m: float = 0.0
     elastic: BladeElastic | None = None
+    sweep_kind: str = "aerodynamic"
 
     def __post_init__(self):
         check_positive(self.root_radius_m, "blade root_radius_m")
@@ -268,6 +274,8 @@ class Blade:
         check_range(self.torsion_radius_of_gyration_over_chord, "blade torsion_radius_of_gyration_over_chord",
                     (0.01, 1.0))
         check_finite(self.sweep_m, "blade sweep_m")
+        if self.sweep_kind not in SWEEP_KINDS:
+            raise InputError(f"blade sweep_kind must be one of {', '.join(SWEEP_KINDS)}, got {self.sweep_kind!r}")
 
     @classmethod
     def from_dict(cls, t: TomlTable, radius: float) -> "Blade":
@@ -282,6 +290,7 @@ class Blade:
             n_sections=t.integer("n_sections", 20),
             torsion_radius_of_gyration_over_chord=t.number("torsion_radius_of_gyration_over_chord", 0.25),
             sweep_m=t.number("sweep_m", 0.0),
+            sweep_kind=t.string("sweep_kind", "aerodynamic"),
             elastic=BladeElastic.from_dict(t.table("elastic"), root, radius) if "elastic" in t.data else None,
         )
         t.used.add("elastic")

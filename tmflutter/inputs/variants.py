@@ -14,7 +14,7 @@ from ..conventions import BLADE_MODELS, NAME_PATTERN
 from .toml import TomlTable, check_finite, name_errors_by_file
 
 VARIANT_PARAMETERS = ("none", "CLa", "CL0", "CMa", "CD0", "sweep", "EI_oop", "EI_ip", "GJ")
-VARIANT_KINDS = ("none", "constant", "gradient", "sweep", "scale")
+VARIANT_KINDS = ("none", "constant", "gradient", "sweep", "geometric_sweep", "scale")
 _AIRFOIL_FIELD = {"CLa": "CLa_per_rad", "CL0": "CL0", "CMa": "CMa_per_rad", "CD0": "CD0"}
 
 
@@ -23,8 +23,9 @@ class Variant:
     """One blade-parameter variant: a change of one parameter of the nominal blade.
 
     ``kind`` is ``constant`` (the coefficient is set to ``value``), ``gradient`` (the radial
-    gradient is set to ``value``), ``sweep`` (chordwise offset coefficient ``value`` [m]) or
-    ``scale`` (a stiffness distribution multiplied by ``value``).
+    gradient is set to ``value``), ``sweep`` (chordwise offset coefficient ``value`` [m] of the
+    aerodynamic points), ``geometric_sweep`` (the same offset of the whole section: mass, elastic
+    axis and aerodynamic points) or ``scale`` (a stiffness distribution multiplied by ``value``).
     """
 
     name: str
@@ -43,7 +44,7 @@ class Variant:
             raise InputError(f"variant {self.name}: blades must be a list of 'rigid' and/or 'elastic'")
         valid = {
             "none": ("none",), "CLa": ("constant", "gradient"), "CL0": ("constant", "gradient"),
-            "CMa": ("constant", "gradient"), "CD0": ("constant", "gradient"), "sweep": ("sweep",),
+            "CMa": ("constant", "gradient"), "CD0": ("constant", "gradient"), "sweep": ("sweep", "geometric_sweep"),
             "EI_oop": ("scale",), "EI_ip": ("scale",), "GJ": ("scale",),
         }[self.parameter]
         if self.kind not in valid:
@@ -73,8 +74,9 @@ class Variant:
         if self.kind == "gradient":
             airfoil = replace(prop.airfoil, **{f"{self.parameter}_gradient": self.value})
             return replace(prop, airfoil=airfoil, variant=self.name)
-        if self.kind == "sweep":
-            return replace(prop, blade=replace(prop.blade, sweep_m=self.value), variant=self.name)
+        if self.kind in ("sweep", "geometric_sweep"):
+            kind = "geometric" if self.kind == "geometric_sweep" else "aerodynamic"
+            return replace(prop, blade=replace(prop.blade, sweep_m=self.value, sweep_kind=kind), variant=self.name)
         if prop.blade.elastic is None:
             raise InputError(f"variant {self.name} scales a blade stiffness, but the propeller has no "
                              "[blade.elastic] data")

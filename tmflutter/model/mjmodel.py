@@ -82,23 +82,40 @@ def section_gyration_m(prop: Propeller, r: np.ndarray) -> tuple[np.ndarray, np.n
     return k, THICKNESS_GYRATION_RATIO * k
 
 
+def sweep_offset(prop: Propeller, r) -> np.ndarray:
+    """The chordwise offset s (r/R)² e_c(r) of the sections at radii ``r`` (..., 3) toward the
+    trailing edge, in the (pitched) blade frame [m]."""
+    r = np.asarray(r, dtype=float)
+    e_c, _ = section_vectors(prop.spin_sign, prop.blade.twist(r))
+    return (prop.blade.sweep_m * (r / prop.radius_m) ** 2)[..., None] * e_c
+
+
+def axis_offset(prop: Propeller, r) -> np.ndarray:
+    """Where the blade's mass, elastic and torsion axis lies off the straight pitch axis at radii
+    ``r`` (..., 3): the sweep's offset for a geometric sweep, none for an aerodynamic one."""
+    r = np.asarray(r, dtype=float)
+    return -sweep_offset(prop, r) if prop.blade.sweep_kind == "geometric" else np.zeros(r.shape + (3,))
+
+
 def blade_segment_inertia(prop: Propeller, r_start: float, r_end: float) -> BodyInertia:
-    """Inertia of the blade between two radii in a blade frame with origin on the pitch axis at
-    ``r_start``: the mass line on the quarter-chord axis plus each section's spread along and
-    across its chord."""
+    """Inertia of the blade between two radii in a blade frame with origin on the blade's axis at
+    ``r_start`` (the straight pitch axis, or the curved one of a geometric sweep): the mass line on
+    the quarter-chord axis plus each section's spread along and across its chord."""
     r, w = _gauss(r_start, r_end, 16)
     m = prop.blade.mass_per_length_kg_m(r) * w
     mass = float(m.sum())
-    x = r - r_start
-    xc = float((m * x).sum() / mass)
+    pos = np.zeros((len(r), 3))
+    pos[:, 0] = r - r_start
+    pos += axis_offset(prop, r) - axis_offset(prop, r_start)
+    com = (m[:, None] * pos).sum(axis=0) / mass
     e_c, e_n = section_vectors(prop.spin_sign, prop.blade.twist(r))
     k_chord, k_thick = section_gyration_m(prop, r)
     inertia = np.zeros((3, 3))
-    for mi, xi, kc, kt, ec, en in zip(m, x, k_chord, k_thick, e_c, e_n):
-        d = np.array([xi - xc, 0.0, 0.0])
+    for mi, pi, kc, kt, ec, en in zip(m, pos, k_chord, k_thick, e_c, e_n):
+        d = pi - com
         inertia += mi * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
         inertia += mi * (kc**2 * (np.eye(3) - np.outer(ec, ec)) + kt**2 * (np.eye(3) - np.outer(en, en)))
-    return BodyInertia(mass, np.array([xc, 0.0, 0.0]), inertia)
+    return BodyInertia(mass, com, inertia)
 
 
 # The shank between a blade's flap hinge and its root: a point mass at the hinge [kg] (MuJoCo wants
@@ -287,7 +304,7 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
     strips = blade_strips(prop)
     e_c, e_n = section_vectors(prop.spin_sign, strips["twist"])
     r_root, radius = prop.blade.root_radius_m, prop.radius_m
-    offset = prop.blade.sweep_m * (strips["r"] / radius) ** 2
+    aero_offset = sweep_offset(prop, strips["r"])  # the sections' aerodynamic points, off the pitch axis
 
     hub = prop.hub
     lines = [
@@ -318,6 +335,7 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
     rows, bodies, radii, blade_index = [], [], [], []
     n_seg = elastic.n_segments if elastic is not None else 1
     edges = np.linspace(r_root, radius, n_seg + 1)
+    roots = axis_offset(prop, edges)  # the segment roots on the blade's axis (curved by a geometric sweep)
     inertias = [blade_segment_inertia(prop, a, b) for a, b in zip(edges[:-1], edges[1:])]
     springs = hinge_stiffness(prop, edges) if elastic is not None else None
     mid_chord = float(prop.blade.chord_m(0.5 * (r_root + radius)))
@@ -338,7 +356,7 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
         indent = base
         wrappers = 0
         on_hub = elastic is None
-        first = f'pos="{_fmt(root)}" xyaxes="{_fmt(frame[:, 0])} {_fmt(frame[:, 1])}"'
+        first = f'pos="{_fmt(root + frame @ roots[0])}" xyaxes="{_fmt(frame[:, 0])} {_fmt(frame[:, 1])}"'
         if hub.flapping:
             shank = coned_frame(prop, k)
             if locked_hub is not None:
@@ -354,13 +372,15 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
             lines.append(f'{indent}  <geom type="capsule" fromto="0 0 0 {r_root - hinge_radius(prop):.6g} 0 0" '
                          'size="0.02" contype="0" conaffinity="0" rgba="0.4 0.4 0.45 1"/>\n')
             pitch = _rot_x(prop.spin_sign * collective_rad)
-            first = f'pos="{r_root - hinge_radius(prop):.17g} 0 0" xyaxes="{_fmt(pitch[:, 0])} {_fmt(pitch[:, 1])}"'
+            start = np.array([r_root - hinge_radius(prop), 0.0, 0.0]) + pitch @ roots[0]
+            first = f'pos="{_fmt(start)}" xyaxes="{_fmt(pitch[:, 0])} {_fmt(pitch[:, 1])}"'
             indent += "  "
             wrappers = 1
             on_hub = False
         for i in range(n_seg):
             name = f"blade{k}" if elastic is None else f"blade{k}_seg{i}"
-            where = first if i == 0 else f'pos="{edges[i] - edges[i - 1]:.17g} 0 0"'
+            step = np.array([edges[i] - edges[i - 1], 0.0, 0.0]) + roots[i] - roots[i - 1] if i else None
+            where = first if i == 0 else f'pos="{_fmt(step)}"'
             lines.append(f'{indent}<body name="{name}" {where}>\n')
             lines.append(_inertial_xml(inertias[i], indent + "  "))
             if elastic is not None:
@@ -373,11 +393,11 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
                          f'{0.5 * mid_chord:.6g} 0.01" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1"/>\n')
             indent += "  "
             for j in np.flatnonzero((strips["r"] >= edges[i]) & (strips["r"] < edges[i + 1] + 1e-12 * (i == n_seg - 1))):
-                local = np.array([strips["r"][j] - edges[i], 0.0, 0.0]) - offset[j] * e_c[j]
+                local = np.array([strips["r"][j] - edges[i], 0.0, 0.0]) - aero_offset[j] - roots[i]
                 polar = (strips["chord"][j], strips["width"][j], strips["CL0"][j], strips["CLa"][j],
                          strips["CMa"][j], strips["CD0"][j])
                 if on_hub:
-                    rows.append(aero.section_row(root + frame @ local, frame @ e_c[j], frame @ e_n[j], *polar))
+                    rows.append(aero.section_row(root + frame @ (roots[0] + local), frame @ e_c[j], frame @ e_n[j], *polar))
                     bodies.append("hub")
                 else:
                     rows.append(aero.section_row(local, e_c[j], e_n[j], *polar))

@@ -1,0 +1,81 @@
+"""Issue 18: sweep as geometry — the whole section (mass, elastic and torsion axis, aerodynamic
+points) moved along the chord by s (r/R)², against the aerodynamic sweep that moves the
+aerodynamic points only."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from tmflutter.derivatives import ALL_DERIVATIVES, derivative_group
+from tmflutter.errors import InputError
+from tmflutter.identify import identify, inputs_digest
+from tmflutter.inputs.case import Case
+
+from support import cases
+
+
+def _swept(prop, kind, s=0.1):
+    return replace(prop, blade=replace(prop.blade, sweep_m=s, sweep_kind=kind))
+
+
+def test_rigid_blades_differ_only_by_the_section_mass_offset(g5):
+    """Rigid blades on a prescribed hub move every mass point the same way with and without air, so
+    the mass offset leaves the aerodynamic H as the aerodynamic sweep's (to 1e-7) and changes only
+    the removed inertial part; the rotor's polar inertia grows by the closed form
+    N ∫ m(r) s² (r/R)⁴ cos²(θ + twist(r)) dr (the chord's share in the disk plane, the cross term
+    with the span vanishing), 0.0198 kg m² of 13.66 for s = 0.1 m."""
+    prop, settings = g5
+    tms = {kind: identify(cases(_swept(prop, kind), settings, "rigid", "unsteady")) for kind in ("aerodynamic", "geometric")}
+    a, g = tms["aerodynamic"], tms["geometric"]
+    assert np.max(np.abs(g.H - a.H)) <= 1e-7 * np.max(np.abs(a.H))
+    assert np.max(np.abs(g.H_inertial - a.H_inertial)) > 1e-3 * np.max(np.abs(a.H_inertial))
+    b, R, theta = prop.blade, prop.radius_m, float(a.collective_rad[0])
+
+    def integrand(r):
+        r_ = np.array([r])
+        return b.mass_per_length_kg_m(r_)[0] * 0.1**2 * (r / R) ** 4 * np.cos(theta + b.twist(r_)[0]) ** 2
+
+    closed = prop.n_blades * quad(integrand, b.root_radius_m, R, limit=200)[0]
+    assert g.polar_inertia_kg_m2 - a.polar_inertia_kg_m2 == pytest.approx(closed, rel=1e-5)
+    assert g.inputs_sha256 != a.inputs_sha256
+    # the field at its default leaves every earlier digest as it was
+    assert inputs_digest(Case(prop, prop.reference, "rigid", "unsteady", settings)) == \
+        inputs_digest(Case(replace(prop, blade=replace(prop.blade, sweep_kind="aerodynamic")), prop.reference, "rigid",
+                           "unsteady", settings))
+
+
+@pytest.mark.slow
+def test_stiff_elastic_geometric_sweep_approaches_the_rigid_one(g5):
+    """With EI and GJ × 100 the elastic blade with the geometric sweep approaches the rigid one:
+    every derivative within 1 % (of itself or of its group's largest), the elastic difference shrunk
+    with the compliance (the ×1 gap / 100 within a factor of three)."""
+    prop, settings = g5
+    swept = _swept(prop, "geometric")
+    el = swept.blade.elastic
+    for parameter in ("EI_oop", "EI_ip", "GJ"):
+        el = el.scaled(parameter, 100.0)
+    stiff = replace(swept, blade=replace(swept.blade, elastic=el))
+    rigid, soft, hard = (identify(cases(p, settings, blades, "unsteady"), jobs=2).derivatives()
+                         for p, blades in ((swept, "rigid"), (swept, "elastic"), (stiff, "elastic")))
+    for name in ALL_DERIVATIVES:
+        scale = max(abs(rigid[n][0]) for n in ALL_DERIVATIVES if derivative_group(n) == derivative_group(name))
+        gap_stiff = abs(hard[name][0] - rigid[name][0])
+        assert gap_stiff <= max(0.01 * abs(rigid[name][0]), 0.01 * scale), name
+        gap_soft = abs(soft[name][0] - rigid[name][0])
+        if gap_soft > 0.05 * scale:
+            assert 0.003 < gap_stiff / gap_soft < 0.03, name
+
+
+def test_an_unknown_sweep_kind_is_refused(tmp_path):
+    """A sweep_kind that is neither aerodynamic nor geometric: one line naming the choices."""
+    from tmflutter.cli import main
+    from support import G5
+    toml = tmp_path / "g5.toml"
+    toml.write_text(G5.read_text().replace("sweep_m = 0.0", 'sweep_m = 0.1\nsweep_kind = "curved"'))
+    with pytest.raises(InputError, match="sweep_kind must be one of aerodynamic, geometric"):
+        from tmflutter.inputs.propeller import load_propeller
+        load_propeller(toml)
+    assert main(["identify", str(toml), "--quiet", "-o", str(tmp_path / "H.h5")]) == 2
+    assert not (tmp_path / "H.h5").exists()
