@@ -315,8 +315,12 @@ def test_two_processes_and_a_dask_cluster_give_identical_results(tiny_serial, tm
     for table, out in ((pool, tmp_path / "jobs2"), (dask, tmp_path / "dask")):
         _assert_same_results(table, serial)
         H = _cached_H(out)
-        for name in H:  # the workers' single BLAS thread sums in another order: 1e-14 here
-            assert np.max(np.abs(H[name] - reference[name])) <= 1e-12 * np.max(np.abs(reference[name]))
+        # The workers' single BLAS thread sums the transforms in another order (1e-14 of H with the
+        # full method); the fast method's tail fit (an SVD of a Hankel matrix, run on one thread
+        # everywhere) amplifies those roundings by its conditioning: 6e-12 measured in a clean-clone
+        # CI run (3.6e-11 before the fit was held to one thread), so 1e-10 here.
+        for name in H:
+            assert np.max(np.abs(H[name] - reference[name])) <= 1e-10 * np.max(np.abs(reference[name]))
 
 
 def _assert_same_results(a, b):

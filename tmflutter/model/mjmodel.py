@@ -107,7 +107,7 @@ def blade_segment_inertia(prop: Propeller, r_start: float, r_end: float) -> Body
     pos = np.zeros((len(r), 3))
     pos[:, 0] = r - r_start
     pos += axis_offset(prop, r) - axis_offset(prop, r_start)
-    com = (m[:, None] * pos).sum(axis=0) / mass
+    com = np.array([float((m * pos[:, k]).sum() / mass) for k in range(3)])  # (summed as before: same bits)
     e_c, e_n = section_vectors(prop.spin_sign, prop.blade.twist(r))
     k_chord, k_thick = section_gyration_m(prop, r)
     inertia = np.zeros((3, 3))
