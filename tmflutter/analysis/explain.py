@@ -127,6 +127,9 @@ def pylon_gradient(tm: TransferMatrix, model: PylonModel, op: int = 0, names=ALL
     modes = pylon_modes(tm, model, np.array([f]), np.array([f]), op)
     crit = int(np.argmax(modes.result.p[0].real / np.abs(modes.result.p[0])))
     p = complex(modes.result.p[0, crit])
+    if not modes.flutter[0] or modes.divergent[0] or abs(p.real) > 1e-6 * abs(p):
+        raise InputError(f"{tm.label}'s pylon vertex is not a whirl-flutter crossing (static divergence, or no "
+                         "oscillatory root at Re p = 0): its gradient is not explained by this method")
     table = generalized_aero(tm, model.pivot_distance_m, op)
     M, G = model.inertia, gyroscopic(tm, op)
 
@@ -162,9 +165,10 @@ def _critical_root(problem: AircraftProblem, V: float, p0: complex) -> tuple[com
 
 
 def aircraft_flutter_point(aircraft, tm: TransferMatrix, speed_step_m_s: float = 1.0, near=None):
-    """V_F solved to ``FLUTTER_SPEED_TOLERANCE`` by the secant on the critical mode's Re p, from the
-    refined sweep's crossing — or from ``near`` = (V_F, p) of a nearby solution (a slightly changed
-    H: no sweep).  Returns (V_F, p at V_F, the problem)."""
+    """V_F solved to ``FLUTTER_SPEED_TOLERANCE`` by regula falsi (Illinois) on the critical mode's
+    Re p within a sign-changing bracket — the refined sweep's crossing, or one found around ``near``
+    = (V_F, p) of a nearby solution (a slightly changed H: no sweep), inside the identified range;
+    the mode's shape is checked at every step (MAC ≥ 0.9).  Returns (V_F, p at V_F, the problem)."""
     problem = AircraftProblem.build(aircraft, tm)
     if near is None:
         V = tm.airspeed_m_s
@@ -177,17 +181,44 @@ def aircraft_flutter_point(aircraft, tm: TransferMatrix, speed_step_m_s: float =
                              "m/s: nothing to explain")
         sweep = result.sweep
         j = sweep.labels.index(result.critical_label)
-        i = int(np.searchsorted(sweep.airspeed_m_s, result.V_F_m_s)) - 1
+        i = min(max(int(np.searchsorted(sweep.airspeed_m_s, result.V_F_m_s)) - 1, 0), len(sweep.airspeed_m_s) - 2)
         (V0, p0), (V1, p1) = ((sweep.airspeed_m_s[k], sweep.p[k, j]) for k in (i, i + 1))
     else:
         V_near, p_near = near
-        (V0, p0), (V1, p1) = ((Vk, _critical_root(problem, Vk, p_near)[0]) for Vk in (V_near - 0.5, V_near + 0.5))
-    for _ in range(40):  # secant on σ(V), both ends tracked from the sweep's roots
+        lo, hi = float(problem.coupling.V[0]), float(problem.coupling.V[-1])
+        span = 0.5
+        while True:  # a bracket of the crossing around the nearby solution, within the identified range
+            V0, V1 = max(lo, V_near - span), min(hi, V_near + span)
+            p0, p1 = (_critical_root(problem, V, p_near)[0] for V in (V0, V1))
+            if p0.real * p1.real <= 0.0 or span > 8.0:
+                break
+            span *= 2.0
+    if not p0.real * p1.real <= 0.0:
+        raise InputError(f"{tm.label}: the critical mode's damping does not change sign between {V0:.6g} and "
+                         f"{V1:.6g} m/s: no flutter point to explain there")
+    shape = _critical_root(problem, V0, p0)[1]  # the mode followed: its shape at the bracket's start
+    side = 0
+    for _ in range(60):  # regula falsi (Illinois) on σ(V), the bracket kept
         if abs(V1 - V0) <= FLUTTER_SPEED_TOLERANCE:
             break
-        V2 = V1 - p1.real * (V1 - V0) / (p1.real - p0.real)
-        p2, _ = _critical_root(problem, V2, p1 if abs(V2 - V1) < abs(V2 - V0) else p0)
-        (V0, p0), (V1, p1) = (V1, p1), (V2, p2)
+        V2 = V1 - p1.real * (V1 - V0) / (p1.real - p0.real) if p1.real != p0.real else 0.5 * (V0 + V1)
+        p2, v2 = _critical_root(problem, V2, p1 if abs(V2 - V1) < abs(V2 - V0) else p0)
+        mac = abs(np.vdot(shape, v2)) ** 2 / (np.vdot(shape, shape).real * np.vdot(v2, v2).real)
+        if mac < 0.9:  # another mode's root (the twin's engine pitch pair lies 0.1 Hz apart)
+            raise InputError(f"{tm.label}: tracking the critical mode to its flutter point lost it (MAC {mac:.2f} "
+                             f"at {V2:.6g} m/s)")
+        if p2.real * p1.real < 0.0:
+            (V0, p0), (V1, p1) = (V1, p1), (V2, p2)
+            side = 0
+        else:
+            V1, p1 = V2, p2
+            if side == 1:
+                p0 = complex(0.5 * p0.real, p0.imag)  # Illinois: halve the stale end's weight
+            side = 1
+        if abs(p2.real) <= 1e-14 * abs(p2):
+            break
+    if abs(p1.real) > 1e-6 * abs(p1):
+        raise InputError(f"{tm.label}: the flutter point did not converge (Re p = {p1.real:.2e} at {V1:.6g} m/s)")
     return float(V1), complex(p1), problem
 
 
@@ -207,7 +238,8 @@ def aircraft_gradient(aircraft, tm: TransferMatrix, names=ALL_DERIVATIVES, speed
     loads = problem.loads_at(V_F)
     A_p = 2 * p * M + C - loads.damping_part(np.array(w))
     A_w = (A(p, w + hw, V_F) - A(p, w - hw, V_F)) / (2 * hw)
-    A_V = (A(p, w, V_F + hV) - A(p, w, V_F - hV)) / (2 * hV)
+    Va, Vb = min(V_F + hV, float(problem.coupling.V[-1])), max(V_F - hV, float(problem.coupling.V[0]))
+    A_V = (A(p, w, Va) - A(p, w, Vb)) / (Va - Vb)  # (one-sided at the identified range's end)
     u, v = _null_vectors(A(p, w, V_F))
     phi = aircraft.hub_shapes
     rho = problem.density_kg_m3

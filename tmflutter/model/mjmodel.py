@@ -83,16 +83,19 @@ def section_gyration_m(prop: Propeller, r: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def sweep_offset(prop: Propeller, r) -> np.ndarray:
-    """The chordwise offset s (r/R)² e_c(r) of the sections at radii ``r`` (..., 3) toward the
-    trailing edge, in the (pitched) blade frame [m]."""
+    """s (r/R)² e_c(r) at radii ``r`` (..., 3), in the (pitched) blade frame [m]: e_c points to the
+    leading edge, so a swept section lies at minus this (toward the trailing edge)."""
     r = np.asarray(r, dtype=float)
     e_c, _ = section_vectors(prop.spin_sign, prop.blade.twist(r))
     return (prop.blade.sweep_m * (r / prop.radius_m) ** 2)[..., None] * e_c
 
 
 def axis_offset(prop: Propeller, r) -> np.ndarray:
-    """Where the blade's mass, elastic and torsion axis lies off the straight pitch axis at radii
-    ``r`` (..., 3): the sweep's offset for a geometric sweep, none for an aerodynamic one."""
+    """Where the blade's mass and hinge line lies off the straight pitch axis at radii ``r`` (..., 3):
+    −``sweep_offset`` for a geometric sweep, none for an aerodynamic one.  The elastic chain's
+    segment roots move onto it; the hinge axes keep the blade frame's directions (a kinked chain:
+    the curve's local sweep angle, 2s/R = 7.6° at the tip for s = 0.1 m, is not followed) and the
+    springs keep their radial lengths."""
     r = np.asarray(r, dtype=float)
     return -sweep_offset(prop, r) if prop.blade.sweep_kind == "geometric" else np.zeros(r.shape + (3,))
 
