@@ -112,7 +112,7 @@ def test_the_isotropy_shortcut_is_refused_where_it_does_not_hold(monkeypatch):
 @pytest.mark.slow
 def test_paper_configurations_fast_against_full(tmp_path):
     """Acceptance 1 on the paper study's hardest configurations (the elastic EI_oop + and GJ + rows
-    moved most at shorter records) and one rigid one, each run through the study by both methods
+    moved most at shorter records), their nominal and one rigid pair, each run through the study by both methods
     from empty caches: ω_stab within 0.05 %, V_F within 0.1 m/s, every pitch derivative within
     0.2 % of the largest of its group, H within 0.5 % (of its largest entry per operating point)
     on 0–20 Hz.  The whole 38-row table is in the issue's note."""
@@ -123,7 +123,8 @@ def test_paper_configurations_fast_against_full(tmp_path):
     from tmflutter.study.run import run_study
     inputs = StudyInputs.from_files("g5", pylon="pylon", aircraft="generic_turboprop")
     paper = Study.named("paper", inputs.variants)
-    wanted = {("nominal", "elastic"), ("EIoop_plus", "elastic"), ("GJ_plus", "elastic"), ("CMa_const_plus", "rigid")}
+    wanted = {("nominal", "elastic"), ("EIoop_plus", "elastic"), ("GJ_plus", "elastic"), ("nominal", "rigid"),
+              ("CMa_const_plus", "rigid")}
     chosen = tuple(c for c in paper.configurations if (c.variant, c.blades) in wanted)
     assert len(chosen) == len(wanted)
     tables = {}
