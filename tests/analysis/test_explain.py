@@ -143,3 +143,27 @@ def test_explain_refuses_what_it_cannot_explain(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and message in err[0], err
     assert not (tmp_path / "bars.xyz").exists()
+
+
+@pytest.mark.parametrize("entry", ["H[My,theta]", "H[Mz,theta]", "H[Fz,theta]"])
+def test_the_gradient_with_an_entry_of_h_against_finite_differences(entry):
+    """The first-order change depends on H at the critical frequency only: ∂ω_stab/∂(Re, Im) H_ij
+    equals the central difference of the vertex re-solved with H_ij moved by δ (real, constant in ω)
+    and by iδ ω/ω_c (imaginary at the critical ω_c, zero at ω = 0 as a real system's must be), to
+    1 % — two perturbations that differ everywhere but at ω_c."""
+    from tmflutter.analysis.explain import ENTRY_NAMES
+    tm = read_transfer_matrix(REFERENCE / "g5_rigid_unsteady.h5")
+    model = PylonModel.from_toml(None)
+    g = pylon_gradient(tm, model, 0)
+    k = ENTRY_NAMES.index(entry)
+    i, j = divmod(k, 6)
+    w_c = 2 * math.pi * g.frequency_hz
+    step = 1e-3 * np.max(np.abs(tm.H[0][:, i, j]))
+    for part, shape in ((0, np.ones_like(tm.omega_rad_s)), (1, 1j * tm.omega_rad_s / w_c)):
+        w = []
+        for s in (1.0, -1.0):
+            H = tm.H.copy()
+            H[0][:, i, j] += s * step * shape
+            w.append(find_f_stab(replace(tm, H=H), model, 0, rel_tol=VERTEX_TOLERANCE).omega_stab_rad_s)
+        fd = (w[0] - w[1]) / (2 * step)
+        assert g.entries[entry][part] == pytest.approx(fd, rel=0.01, abs=1e-4 * abs(fd) + 1e-12), (entry, part)

@@ -65,6 +65,29 @@ def with_derivative_changed(tm: TransferMatrix, changes: dict, ops=None) -> Tran
     return replace(tm, H=H)
 
 
+ENTRY_NAMES = [f"H[{load},{dof}]" for load in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+               for dof in ("x", "y", "z", "phi", "theta", "psi")]
+
+
+def _entry_changes(project, p: complex, w: float) -> list:
+    """∂A/∂(Re H_ij) and ∂A/∂(Im H_ij) at the critical frequency for every entry, (72 matrices):
+    a change δh of H_ij(iω) at ω is, in the p-k split, a stiffness change Re δh and a damping change
+    Im δh / ω (``project`` maps a 6 × 6 hub matrix onto the problem's coordinates)."""
+    out = []
+    for i in range(6):
+        for j in range(6):
+            E = np.zeros((6, 6))
+            E[i, j] = 1.0
+            P = project(E)
+            out += [-P, -(p / w) * P]
+    return out
+
+
+def _entry_gradient(values: np.ndarray) -> dict:
+    """{entry name: [∂/∂Re, ∂/∂Im]} from the 72 values in ``_entry_changes``' order."""
+    return {name: [float(values[2 * k]), float(values[2 * k + 1])] for k, name in enumerate(ENTRY_NAMES)}
+
+
 def _null_vectors(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Left and right null vectors (u, v) of a (nearly) singular square matrix."""
     U, _, Vh = np.linalg.svd(A)
@@ -102,6 +125,9 @@ class FlutterGradient:
         Where the derivatives are taken: the operating point (pylon) or V_F (aircraft).
     root : complex
         The critical p-k root there [1/s].
+    entries : dict
+        ``H[load,dof]`` → [∂/∂Re H_ij, ∂/∂Im H_ij] of the quantity, H taken at the critical frequency
+        (the first-order change depends on H there only) [per N/m, N/rad, N m/m or N m/rad].
     """
 
     model: str
@@ -111,6 +137,7 @@ class FlutterGradient:
     frequency_hz: float
     airspeed_m_s: float
     root: complex = complex("nan")
+    entries: dict | None = None
 
     def linear_change(self, changes: dict) -> dict:
         """Each derivative's share Σ ∂/∂C_k ΔC_k of a change, and their sum."""
@@ -151,10 +178,12 @@ def pylon_gradient(tm: TransferMatrix, model: PylonModel, op: int = 0, names=ALL
     for name in names:
         S, D = derivative_shift(name, V, rho, tm.radius_m)
         changes.append(-(T.T @ S @ T) - p * (T.T @ D @ T))
-    dp = root_shifts(p, A_p, A_w, [A_f] + changes, u, v)
+    entries = _entry_changes(lambda E: T.T @ E @ T, p, w)
+    dp = root_shifts(p, A_p, A_w, [A_f] + changes + entries, u, v)
     df = -dp[1:].real / dp[0].real
     return FlutterGradient("pylon", "omega_stab_rad_s", HZ_TO_RAD_S * f,
-                           {n: float(HZ_TO_RAD_S * g) for n, g in zip(names, df)}, w / HZ_TO_RAD_S, V, p)
+                           {n: float(HZ_TO_RAD_S * g) for n, g in zip(names, df[:len(names)])}, w / HZ_TO_RAD_S, V, p,
+                           _entry_gradient(HZ_TO_RAD_S * df[len(names):]))
 
 
 def _critical_root(problem: AircraftProblem, V: float, p0: complex) -> tuple[complex, np.ndarray]:
@@ -249,10 +278,11 @@ def aircraft_gradient(aircraft, tm: TransferMatrix, names=ALL_DERIVATIVES, speed
         S_gen = sum(ph.T @ S @ ph for ph in phi)
         D_gen = sum(ph.T @ D @ ph for ph in phi)
         changes.append(-S_gen - p * D_gen)
-    dp = root_shifts(p, A_p, A_w, [A_V] + changes, u, v)
+    entries = _entry_changes(lambda E: sum(ph.T @ E @ ph for ph in phi), p, w)
+    dp = root_shifts(p, A_p, A_w, [A_V] + changes + entries, u, v)
     dV = -dp[1:].real / dp[0].real
-    return FlutterGradient("aircraft", "V_F_m_s", V_F, {n: float(g) for n, g in zip(names, dV)}, w / HZ_TO_RAD_S, V_F,
-                           p)
+    return FlutterGradient("aircraft", "V_F_m_s", V_F, {n: float(g) for n, g in zip(names, dV[:len(names)])},
+                           w / HZ_TO_RAD_S, V_F, p, _entry_gradient(dV[len(names):]))
 
 
 def derivatives_at(tm: TransferMatrix, airspeed_m_s: float, op: int | None = None) -> dict:
@@ -281,7 +311,7 @@ def explanation(solve, derivatives_of, tm: TransferMatrix, reference: TransferMa
     out = {"model": base.model, "quantity": base.quantity, "file": tm.label}
     if reference is None:
         out.update(value=base.value, frequency_hz=base.frequency_hz, airspeed_m_s=base.airspeed_m_s,
-                   gradient=base.gradient, derivatives=derivatives_of(tm, base))
+                   gradient=base.gradient, derivatives=derivatives_of(tm, base), h_gradient=base.entries)
         return out
     mine = solve(tm)
     changes = {n: derivatives_of(tm, base)[n] - c for n, c in derivatives_of(reference, base).items()}
@@ -291,5 +321,5 @@ def explanation(solve, derivatives_of, tm: TransferMatrix, reference: TransferMa
                reference=reference.label, reference_value=base.value, gradient=base.gradient,
                derivatives=derivatives_of(tm, base), actual_change=actual, changes=changes,
                contributions=split["contributions"], linear_change=split["linear_change"],
-               residual=actual - split["linear_change"])
+               residual=actual - split["linear_change"], h_gradient=base.entries)
     return out
