@@ -389,7 +389,7 @@ def modal_tail(response: np.ndarray, dt: float, omega: np.ndarray, pulse_end_s: 
     # the fit's sample k is step start + dec·k, so a pole's term at step m is R e^{p (m − start) dt}
     phase = np.exp(-1j * omega * dt)
     tail = np.zeros((len(omega), int(np.sum(active))), complex)
-    for p, R in zip(fit.p[~lasting], fit.residues.T[~lasting]):
+    for p, R in zip(kept.p, kept.residues.T):
         z = np.exp(p * dt)
         for Rc, zc in ((R, z), (np.conj(R), np.conj(z))) if p.imag > 0 else ((R, z),):
             # Σ_{m ≥ n} Rc zc^(m − start) e^{−iω m dt}

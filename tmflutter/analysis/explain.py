@@ -94,7 +94,7 @@ def _null_vectors(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return U[:, -1], Vh[-1].conj()
 
 
-def root_shifts(p: complex, A_p: np.ndarray, A_w: np.ndarray, changes: list, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+def root_shifts(A_p: np.ndarray, A_w: np.ndarray, changes: list, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """δp of a p-k root per unit of each parameter, from ``changes`` (∂A/∂c at fixed p and ω)."""
     a, b = u.conj() @ A_p @ v, u.conj() @ A_w @ v
     J = np.array([[a.real, -a.imag + b.real], [a.imag, a.real + b.imag]])
@@ -179,7 +179,7 @@ def pylon_gradient(tm: TransferMatrix, model: PylonModel, op: int = 0, names=ALL
         S, D = derivative_shift(name, V, rho, tm.radius_m)
         changes.append(-(T.T @ S @ T) - p * (T.T @ D @ T))
     entries = _entry_changes(lambda E: T.T @ E @ T, p, w)
-    dp = root_shifts(p, A_p, A_w, [A_f] + changes + entries, u, v)
+    dp = root_shifts(A_p, A_w, [A_f] + changes + entries, u, v)
     df = -dp[1:].real / dp[0].real
     return FlutterGradient("pylon", "omega_stab_rad_s", HZ_TO_RAD_S * f,
                            {n: float(HZ_TO_RAD_S * g) for n, g in zip(names, df[:len(names)])}, w / HZ_TO_RAD_S, V, p,
@@ -279,7 +279,7 @@ def aircraft_gradient(aircraft, tm: TransferMatrix, names=ALL_DERIVATIVES, speed
         D_gen = sum(ph.T @ D @ ph for ph in phi)
         changes.append(-S_gen - p * D_gen)
     entries = _entry_changes(lambda E: sum(ph.T @ E @ ph for ph in phi), p, w)
-    dp = root_shifts(p, A_p, A_w, [A_V] + changes + entries, u, v)
+    dp = root_shifts(A_p, A_w, [A_V] + changes + entries, u, v)
     dV = -dp[1:].real / dp[0].real
     return FlutterGradient("aircraft", "V_F_m_s", V_F, {n: float(g) for n, g in zip(names, dV[:len(names)])},
                            w / HZ_TO_RAD_S, V_F, p, _entry_gradient(dV[len(names):]))
