@@ -445,6 +445,50 @@ def _number_list(check, what: str):
     return parse
 
 
+def _pairs(text: str) -> tuple:
+    """``A:B,C:D`` → ((A, B), (C, D)); the names are checked against Table 1 by the study."""
+    pairs = []
+    for item in (x.strip() for x in text.split(",") if x.strip()):
+        parts = item.split(":")
+        if len(parts) != 2 or not all(parts):
+            raise argparse.ArgumentTypeError(f"{_quoted(item)} is not a pair NAME:NAME (e.g. sweep:GJ)")
+        pairs.append((parts[0].strip(), parts[1].strip()))
+    if not pairs:
+        raise argparse.ArgumentTypeError("give at least one pair NAME:NAME")
+    return tuple(pairs)
+
+
+def _parameter_range(text: str) -> tuple:
+    """``NAME=LOW,HIGH`` → (NAME, (LOW, HIGH)); width and name are checked by the study."""
+    name, sep, values = text.partition("=")
+    try:
+        lo, hi = (float(x) for x in values.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} is not NAME=LOW,HIGH (e.g. sweep=0,0.1)") from None
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"{_quoted(text)} is not NAME=LOW,HIGH (e.g. sweep=0,0.1)")
+    return name.strip(), (lo, hi)
+
+
+def _name_list(text: str) -> tuple:
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    if not names:
+        raise argparse.ArgumentTypeError("give at least one parameter name")
+    return names
+
+
+def _count(low: int, high: int, what: str):
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {_quoted(text)}") from None
+        if not low <= n <= high:
+            raise argparse.ArgumentTypeError(f"{what} must lie in {low} … {high}, got {n}")
+        return n
+    return parse
+
+
 def _speeds(text: str):
     try:
         start, stop, step = (float(x) for x in text.split(":"))
@@ -561,8 +605,18 @@ def cmd_sensitivity(args) -> int:
     from .transfer_matrix import LINEARITY_LIMIT
     if args.scheduler and args.jobs != 1:
         raise InputError("--jobs sets local processes; with --scheduler the cluster's workers run the tasks")
+    screening = {"pairs": args.pairs, "parameters": args.parameters, "ranges": args.ranges, "levels": args.levels,
+                 "trajectories": args.trajectories, "quick": args.quick or None,
+                 "seed": args.seed if args.seed != 0 else None}
+    owners = {"pairs": ("interactions",), "parameters": ("morris",), "trajectories": ("morris",), "seed": ("morris",)}
+    for name, value in screening.items():
+        allowed = owners.get(name, ("interactions", "morris"))
+        if value is not None and args.study not in allowed:
+            raise InputError(f"--{name.rstrip('s') if name == 'ranges' else name} belongs to the "
+                             f"{' and '.join(allowed)} stud{'ies' if len(allowed) > 1 else 'y'} (--study {allowed[0]})")
     grid = {"scales": args.nacelle_scales, "rpm_fractions": args.rpm_fractions, "offsets_deg": args.collective_offsets,
-            "weakened": args.weakened_scale, "blades": args.blades}
+            "weakened": args.weakened_scale,
+            "blades": args.blades if args.study not in ("interactions", "morris") else None}
     if args.study == "wingtip":
         from .study.definition import wingtip_configurations
         for name in ("variants", "pylon_model"):
@@ -583,7 +637,8 @@ def cmd_sensitivity(args) -> int:
             raise InputError("--nacelle-scales, --rpm-fractions, --collective-offsets, --weakened-scale and --blades "
                              "belong to the wingtip study (--study wingtip)")
         inputs = StudyInputs.from_files(args.propeller, args.variants, args.pylon_model, args.aircraft_model)
-        study = Study.named(args.study, inputs.variants, args.aero)
+        study = _screening_study(args, inputs) if args.study in ("interactions", "morris") else \
+            Study.named(args.study, inputs.variants, args.aero)
     prop = inputs.propeller
     if args.method is not None:
         from .conventions import BLADE_MODELS
@@ -613,6 +668,10 @@ def cmd_sensitivity(args) -> int:
     if study.kind == "wingtip":
         context["aircraft"] = inputs.aircraft_parameters.stem
         return _wingtip_outputs(args, table, out, context)
+    if study.kind == "interactions":
+        return _interaction_outputs(args, table, out, context)
+    if study.kind == "morris":
+        return _morris_outputs(args, table, out, context)
     from .study.explain import decomposition_lines
     context["decomposition"] = decomposition_lines(table, inputs, out / "transfer_matrices")
     paths = write_outputs(table, out, context)
@@ -641,6 +700,50 @@ def cmd_sensitivity(args) -> int:
         _err(f"tmflutter: warning: no result for {name}: {why}{more} (listed in report.md)")
         status = 1
     return status
+
+
+def _screening_study(args, inputs):
+    """The interactions or morris study the options describe."""
+    ranges = {}
+    for name, bounds in args.ranges or ():
+        if name in ranges:
+            raise InputError(f"--range {name} is given twice")
+        ranges[name] = bounds
+    blades = args.blades or "elastic"
+    if args.study == "interactions":
+        from .study.interactions import interactions_study
+        return interactions_study(inputs, args.pairs, args.levels or 3, blades, args.aero, args.quick, ranges)
+    from .study.screening import morris_study
+    return morris_study(inputs, args.parameters, args.trajectories, args.levels or 4, args.seed, blades, args.aero,
+                        args.quick, ranges)
+
+
+def _interaction_outputs(args, table, out, context) -> int:
+    """The interaction study's files and summary: CSV, maps, report."""
+    from .study.interactions import write_interaction_outputs
+    paths = write_interaction_outputs(table, out, context)
+    lines = []
+    for a, b in table.plan.pairs:
+        w, v = (table.non_additivity((a, b), q) for q in ("d_omega_stab", "dV_F_m_s"))
+        shown = [f"{name} {100 * x:.1f} %" if math.isfinite(x) else f"{name} —" for name, x in (("ω_stab", w), ("V_F", v))]
+        lines.append(f"  {a} × {b}: largest interaction / largest change: {', '.join(shown)}")
+    return _study_summary(args, table, paths, lines)
+
+
+def _morris_outputs(args, table, out, context) -> int:
+    """The Morris study's files and summary: the ranking of each output."""
+    from .study.screening import OUTPUTS, Screening, write_morris_outputs
+    paths = write_morris_outputs(table, out, context)
+    lines = []
+    for key, (_, _, label) in OUTPUTS.items():
+        scr = table.effects.get(key)
+        if isinstance(scr, Screening):
+            top = ", ".join(f"{scr.names[i]} {scr.mu_star[i]:.3g}" for i in np.argsort(-scr.mu_star)[:5])
+            flagged = table.flagged.get(key)
+            lines.append(f"  {label}: μ* {top}" + (f"; interacting or nonlinear: {', '.join(flagged)}" if flagged else ""))
+        else:
+            lines.append(f"  {label}: not computed — {scr}")
+    return _study_summary(args, table, paths, lines)
 
 
 def _thrust_outputs(args, table, out, context) -> int:
@@ -1009,10 +1112,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_export_nastran)
 
     p = sub.add_parser("sensitivity", help="the blade-parameter sensitivity study: Δω_stab, ΔV_F and derivative changes")
-    p.add_argument("--study", choices=("paper", "quick", "flap", "thrust", "wingtip"), default="paper",
+    p.add_argument("--study", choices=("paper", "quick", "flap", "thrust", "wingtip", "interactions", "morris"),
+                   default="paper",
                    help="paper: every variant (SPEC §5); quick: a few at coarse settings; flap: G5 on flapping hubs, "
                    "pylon only; thrust: windmilling to 1 MW shaft power, with and without inflow; wingtip: X3 on the "
-                   "semi-span wing, mounts weakened, rpm and blade pitch as mitigation (default: paper)")
+                   "semi-span wing, mounts weakened, rpm and blade pitch as mitigation; interactions: two-parameter "
+                   "maps; morris: a Morris screening of the Table-1 parameters, Sobol indices of a surface fitted to "
+                   "it where they interact (default: paper)")
     p.add_argument("--propeller", help="propeller TOML file or shipped name (default: g5)")
     p.add_argument("--variants", help="variants TOML file (default: variants.toml beside the propeller file)")
     _add_aero(p)
@@ -1036,7 +1142,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--weakened-scale", type=_nacelle_scale, metavar="S",
                    help="wingtip study: the weakened mount of the rpm and pitch rows (default 0.05)")
     p.add_argument("--blades", choices=("rigid", "elastic"),
-                   help="wingtip study: the blade model of every row (default rigid)")
+                   help="wingtip study: the blade model of every row (default rigid); interactions and morris: the "
+                   "blades whose parameters vary (default elastic)")
+    p.add_argument("--pairs", type=_pairs, metavar="A:B,...",
+                   help="interactions: the Table-1 parameters mapped together (default sweep:GJ,CL0:EI_oop,CLa:sweep; "
+                   "rigid blades CLa:sweep,CL0:CMa)")
+    p.add_argument("--parameters", type=_name_list, metavar="NAME,...",
+                   help="morris: the Table-1 parameters screened (default: all of the blade model)")
+    p.add_argument("--range", type=_parameter_range, action="append", metavar="NAME=LOW,HIGH", dest="ranges",
+                   help="interactions and morris: a parameter's range instead of the variants file's ± changes "
+                   "(repeatable)")
+    p.add_argument("--levels", type=_count(2, 10, "--levels"), metavar="N",
+                   help="interactions: values per parameter on each map (default 3, the nominal added where it is not "
+                   "one); morris: grid levels (even, default 4)")
+    p.add_argument("--trajectories", type=_count(2, 10000, "--trajectories"), metavar="R",
+                   help="morris: one-at-a-time paths, r (k + 1) runs (default 4; --quick 2)")
+    p.add_argument("--seed", type=_count(0, 2**31 - 1, "--seed"), default=0, help="morris: the design's seed (default 0)")
+    p.add_argument("--quick", action="store_true",
+                   help="interactions and morris: the quick study's coarse identification of rigid blades and (morris) "
+                   "two trajectories")
     p.add_argument("--jobs", type=_jobs, default=1, help="worker processes on this machine")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the tasks on a Dask distributed cluster "
                    "(e.g. tcp://host:8786) instead of local processes")

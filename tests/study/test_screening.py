@@ -8,16 +8,18 @@ from tmflutter.study.screening import MAX_RUNS, morris_design, morris_effects
 
 
 def test_morris_recovers_known_effects():
-    """f = 4 a + 2 b + c d on [0, 1]⁴ (plus an inert e): the elementary effects of a and b are
-    exactly their slopes (μ* = μ = 4 and 2 per range width, σ = 0: linear, no interaction); c and
-    d interact (each one's effect is the other's value: μ* between 0 and 1, σ > 0); e has none."""
-    bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0), "d": (0.0, 1.0), "e": (-2.0, 3.0)}
+    """f = 40 a − 0.5 b + c d with a on [0, 0.1] and b on [2, 6], c, d on [0, 1] (plus an inert e):
+    the elementary effects of a and b are exactly their slopes times their ranges (μ* = 4 and 2 per
+    range width, μ = 4 and −2, σ = 0: linear, no interaction); c and d interact (each one's effect is
+    the other's value: μ* between 0 and 1, σ > 0); e has none."""
+    bounds = {"a": (0.0, 0.1), "b": (2.0, 6.0), "c": (0.0, 1.0), "d": (0.0, 1.0), "e": (-2.0, 3.0)}
     X = morris_design(bounds, trajectories=40, seed=1)
     assert X.shape == (40 * 6, 5)
-    y = 4 * X[:, 0] + 2 * X[:, 1] + X[:, 2] * X[:, 3]
+    y = 40 * X[:, 0] - 0.5 * X[:, 1] + X[:, 2] * X[:, 3]
     s = morris_effects(bounds, X, y, seed=1)
     assert s.mu_star[0] == pytest.approx(4.0, rel=1e-9) and s.sigma[0] == pytest.approx(0.0, abs=1e-9)
     assert s.mu_star[1] == pytest.approx(2.0, rel=1e-9) and s.sigma[1] == pytest.approx(0.0, abs=1e-9)
+    assert s.mu[0] == pytest.approx(4.0, rel=1e-9) and s.mu[1] == pytest.approx(-2.0, rel=1e-9)
     for k in (2, 3):  # the effect of c is Δc · d with d on the grid {0, 1/3, 2/3, 1}: mean 1/2
         assert 0.3 < s.mu_star[k] < 0.7 and s.sigma[k] > 0.1
     assert s.mu_star[4] == pytest.approx(0.0, abs=1e-12)

@@ -84,6 +84,93 @@ class Variant:
         return replace(prop, blade=blade, variant=self.name)
 
 
+@dataclass(frozen=True)
+class CombinedVariant:
+    """Several one-parameter changes of the nominal blade together (the interaction and screening
+    studies): each part applied in turn, the result named ``name``.  Two parts may not set the same
+    field (a constant and a gradient of one coefficient are two fields; the two sweep kinds one)."""
+
+    name: str
+    parts: tuple
+
+    def __post_init__(self):
+        if not (isinstance(self.name, str) and NAME_PATTERN.fullmatch(self.name)):
+            raise InputError(f"variant name {self.name!r} must be 1–64 letters, digits, '_', '-' or '.'")
+        if not self.parts:
+            raise InputError(f"variant {self.name}: a combination needs at least one change")
+        fields = [(v.parameter, "sweep" if v.parameter == "sweep" else v.kind) for v in self.parts]
+        if len(set(fields)) != len(fields):
+            raise InputError(f"variant {self.name}: two changes of the same blade field")
+
+    @property
+    def blades(self) -> tuple[str, ...]:
+        return tuple(b for b in BLADE_MODELS if all(b in v.blades for v in self.parts))
+
+    def apply(self, prop: Propeller, blades: str) -> Propeller:
+        """The propeller with every part applied, for the blade model ``blades``."""
+        for v in self.parts:
+            prop = v.apply(prop, blades)
+        return replace(prop, variant=self.name)
+
+
+# Table 1 of SPEC §5: the blade parameters the interaction and screening studies vary, by name →
+# (variant parameter, kind).  Sweep is Table 1's (the aerodynamic points); the stiffnesses are scale
+# factors of elastic blades only.
+TABLE1_PARAMETERS = {
+    "CLa": ("CLa", "constant"), "CLa_grad": ("CLa", "gradient"), "CL0": ("CL0", "constant"),
+    "CL0_grad": ("CL0", "gradient"), "CMa": ("CMa", "constant"), "CMa_grad": ("CMa", "gradient"),
+    "CD0": ("CD0", "constant"), "CD0_grad": ("CD0", "gradient"), "sweep": ("sweep", "sweep"),
+    "EI_oop": ("EI_oop", "scale"), "EI_ip": ("EI_ip", "scale"), "GJ": ("GJ", "scale"),
+}
+ELASTIC_ONLY_PARAMETERS = ("EI_oop", "EI_ip", "GJ")
+# what a parameter's value is, for tables and charts
+TABLE1_UNITS = {"CLa": "1/rad", "CLa_grad": "1/rad", "CMa": "1/rad", "CMa_grad": "1/rad", "sweep": "m",
+                "EI_oop": "× nominal", "EI_ip": "× nominal", "GJ": "× nominal"}
+
+
+def check_table1_name(name: str, blades: str | None = None) -> None:
+    """Refuse a name that is not a Table-1 parameter (with the closest one), or a stiffness on rigid
+    blades."""
+    if name not in TABLE1_PARAMETERS:
+        close = difflib.get_close_matches(name, list(TABLE1_PARAMETERS), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise InputError(f"'{name}' is not a blade parameter of Table 1{hint}; use {', '.join(TABLE1_PARAMETERS)}")
+    if blades == "rigid" and name in ELASTIC_ONLY_PARAMETERS:
+        raise InputError(f"{name} is a stiffness of elastic blades: drop it or use --blades elastic")
+
+
+def nominal_value(prop: Propeller, name: str) -> float:
+    """The nominal blade's value of the Table-1 parameter ``name`` (a stiffness: its scale, 1)."""
+    check_table1_name(name)
+    parameter, kind = TABLE1_PARAMETERS[name]
+    if kind == "constant":
+        return float(getattr(prop.airfoil, _AIRFOIL_FIELD[parameter]))
+    if kind == "gradient":
+        return float(getattr(prop.airfoil, f"{parameter}_gradient"))
+    if kind == "sweep":
+        return float(prop.blade.sweep_m) if prop.blade.sweep_kind == "aerodynamic" else 0.0
+    return 1.0
+
+
+def parameter_range(prop: Propeller, variants: dict, name: str) -> tuple[float, float]:
+    """The range of ``name``: from the nominal value to the variants' values of the same parameter
+    and kind (SPEC §5's ± changes: CLα 5.9305 … 7.2483, CD0 0 … 0.015, sweep 0 … 0.1 m, ...)."""
+    parameter, kind = TABLE1_PARAMETERS[name]
+    values = [nominal_value(prop, name)] + [v.value for v in variants.values()
+                                            if isinstance(v, Variant) and (v.parameter, v.kind) == (parameter, kind)]
+    lo, hi = min(values), max(values)
+    if not hi > lo:
+        raise InputError(f"the variants file has no change of {name}: give its range (--range {name}=LOW,HIGH)")
+    return lo, hi
+
+
+def parameter_variant(name: str, value: float) -> Variant:
+    """The one-parameter change that sets the Table-1 parameter ``name`` to ``value``."""
+    parameter, kind = TABLE1_PARAMETERS[name]
+    blades = ("elastic",) if name in ELASTIC_ONLY_PARAMETERS else BLADE_MODELS
+    return Variant(f"{name}", parameter, kind, float(value), blades)
+
+
 def variants_path(propeller_path: str | Path, given: str | Path | None = None) -> Path:
     """The variants file of a propeller: ``given``, else ``variants.toml`` beside the propeller file
     (a shipped propeller's shipped variants)."""

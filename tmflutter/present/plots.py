@@ -462,3 +462,59 @@ def plot_explain(out: dict, ax=None):
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_title(f"{out['model']}: {symbol} = {out['value']:.4g} {unit}", fontsize=10)
     return ax
+
+
+def plot_interaction_maps(table):
+    """Two-parameter maps: one row per pair, Δω_stab [%] and ΔV_F [m/s] as coloured grids, each
+    cell with its change and (below) the interaction I.  Returns the figure."""
+    pairs = table.plan.pairs
+    fig, axes = plt.subplots(len(pairs), 2, figsize=(10, 3.8 * len(pairs)), squeeze=False, constrained_layout=True)
+    for row, pair in enumerate(pairs):
+        a, b = pair
+        va, vb = table.plan.levels_of(a), table.plan.levels_of(b)
+        for col, (quantity, scale, label) in enumerate((("d_omega_stab", 100.0, "Δω_stab [%]"),
+                                                        ("dV_F_m_s", 1.0, "ΔV_F [m/s]"))):
+            ax = axes[row, col]
+            total = scale * table.grid(pair, quantity)
+            inter = scale * table.grid(pair, quantity, "interaction")
+            finite = total[np.isfinite(total)]
+            lim = max(float(np.max(np.abs(finite))) if finite.size else 1.0, 1e-12)
+            im = ax.imshow(np.ma.masked_invalid(total).T, origin="lower", cmap="coolwarm", vmin=-lim, vmax=lim,
+                           aspect="auto")
+            for i in range(len(va)):
+                for j in range(len(vb)):
+                    text = "n/a" if not np.isfinite(total[i, j]) else f"{total[i, j]:+.3g}\n({inter[i, j]:+.2g})"
+                    ax.text(i, j, text, ha="center", va="center", fontsize=7)
+            ax.set_xticks(range(len(va)), [f"{v:.4g}" for v in va])
+            ax.set_yticks(range(len(vb)), [f"{v:.4g}" for v in vb])
+            ax.set_xlabel(a)
+            ax.set_ylabel(b)
+            ax.set_title(f"{label}, {a} × {b} (I in brackets)", fontsize=9)
+            fig.colorbar(im, ax=ax, shrink=0.8)
+    return fig
+
+
+def plot_morris(table, labels: dict):
+    """Morris μ*–σ of each screened output, one panel each, the parameters labelled; the line
+    σ = 0.5 μ* dashed (above it: nonlinear or interacting).  Returns the figure."""
+    keys = list(labels)
+    fig, axes = plt.subplots(1, len(keys), figsize=(5.2 * len(keys), 4.4), squeeze=False, constrained_layout=True)
+    for ax, key in zip(axes[0], keys):
+        scr = table.effects.get(key)
+        ax.set_title(labels[key], fontsize=10)
+        if not hasattr(scr, "mu_star"):
+            ax.text(0.5, 0.5, f"not computed:\n{scr}", ha="center", va="center", wrap=True, fontsize=8,
+                    transform=ax.transAxes)
+            ax.set_axis_off()
+            continue
+        ax.scatter(scr.mu_star, scr.sigma, color="C0")
+        for x, y, n in zip(scr.mu_star, scr.sigma, scr.names):
+            ax.annotate(n, (x, y), fontsize=8, xytext=(3, 3), textcoords="offset points")
+        top = max(float(np.max(scr.mu_star)), 1e-12) * 1.15
+        ax.plot([0.0, top], [0.0, 0.5 * top], "k--", lw=0.8, label="σ = 0.5 μ*")
+        ax.set_xlim(0.0, top)
+        ax.set_ylim(0.0, max(float(np.max(scr.sigma)), 0.5 * top) * 1.15)
+        ax.set_xlabel("μ* (per full range)")
+        ax.set_ylabel("σ")
+        ax.legend(fontsize=8, loc="upper left")
+    return fig

@@ -171,6 +171,10 @@ def wingtip_configurations(scales=WINGTIP_NACELLE_SCALES, rpm_fractions=WINGTIP_
     return tuple(dict.fromkeys(configs))
 
 
+# the kinds whose results are changes against the nominal of each blade model
+RELATIVE_KINDS = ("sensitivity", "interactions", "morris")
+
+
 @dataclass(frozen=True)
 class Study:
     """What a sensitivity study computes.
@@ -192,12 +196,18 @@ class Study:
         Airspeed step of the aircraft p-k sweep [m/s].
     aircraft : bool
         Whether the aircraft's flutter point is evaluated (the flap study: the pylon only).
-    kind : {"sensitivity", "flap", "thrust", "wingtip"}
-        What the results become: the blade-parameter table against the nominals, the flap table,
-        the thrust table or the wingtip table (the aircraft built per nacelle scale and rpm from
-        ``StudyInputs.aircraft_parameters``, no pylon).
+    kind : {"sensitivity", "interactions", "morris", "flap", "thrust", "wingtip"}
+        What the results become: the blade-parameter table against the nominals (also the base of
+        the two-parameter maps and of the Morris screening, whose ``plan`` says how), the flap
+        table, the thrust table or the wingtip table (the aircraft built per nacelle scale and rpm
+        from ``StudyInputs.aircraft_parameters``, no pylon).
     trim : tuple (kind, target) or None
         The trim of every configuration that has none of its own (None: the propeller file's).
+    variants : tuple of CombinedVariant
+        Variants the study makes itself (several parameters changed together), added to the
+        inputs' variants when it runs.
+    plan : InteractionPlan or MorrisPlan, optional
+        The grid or the design of an ``interactions`` or ``morris`` study.
     map_f_max_hz : float, optional
         Top of the pylon map's diagonal scan [Hz], if the study needs more than the model's (the
         flap study: δ3 = 45° puts ω_stab at 29 Hz), at the model's resolution.
@@ -214,6 +224,8 @@ class Study:
     kind: str = "sensitivity"
     map_f_max_hz: float | None = None
     trim: tuple | None = None
+    variants: tuple = ()
+    plan: object = None
 
     def __post_init__(self):
         if not self.configurations:
@@ -226,7 +238,7 @@ class Study:
         if any(not (f > 0.0 and math.isfinite(f)) for f in self.airspeed_factors) or \
                 len(set(self.airspeed_factors)) != len(self.airspeed_factors):
             raise InputError(f"study {self.name}: airspeed factors must be distinct positive numbers")
-        for blades in {c.blades for c in self.configurations} if self.kind == "sensitivity" else ():
+        for blades in {c.blades for c in self.configurations} if self.kind in RELATIVE_KINDS else ():
             if Configuration("nominal", blades) not in self.configurations:
                 raise InputError(f"study {self.name}: {blades} configurations need the nominal {blades} blade "
                                  "as their reference")

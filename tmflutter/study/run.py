@@ -25,6 +25,8 @@ from ..transfer_matrix import combine_operating_points
 from .definition import WINGTIP_COLLECTIVE_AIRSPEED_M_S, WINGTIP_CRUISE_M_S, Configuration, Study, StudyInputs
 from .evaluate import ConfigurationResult, WingtipResult
 from .flap import FlapTable, reachable
+from .interactions import InteractionTable
+from .screening import ScreeningTable
 from .thrust import ThrustTable
 from .runners import make_runner
 from .table import SensitivityTable
@@ -60,6 +62,12 @@ def prepare(study: Study, inputs: StudyInputs) -> tuple[Study, StudyInputs]:
     the wingtip study's pitch offsets as collective trims, the pylon map widened where the study
     asks (all idempotent)."""
     inputs = inputs.for_study(study)
+    if study.variants:
+        clash = [v.name for v in study.variants if inputs.variants.get(v.name, v) != v]
+        if clash:
+            raise InputError(f"the variants file already defines {clash[0]}, a name the {study.name} study gives "
+                             "one of its combinations: rename it")
+        inputs = replace(inputs, variants={**inputs.variants, **{v.name: v for v in study.variants}})
     if study.kind == "flap":
         study = replace(study, configurations=reachable(study.configurations, inputs.propeller, inputs.settings))
     if study.kind == "wingtip":
@@ -288,4 +296,9 @@ class StudyRun:
         if self.study.kind == "flap":
             return FlapTable.from_results(self.study, self.results, self.failures, self.stats, self.inputs.propeller,
                                           self.inputs.settings)
-        return SensitivityTable.from_results(self.study, self.results, self.failures, self.stats)
+        table = SensitivityTable.from_results(self.study, self.results, self.failures, self.stats)
+        if self.study.kind == "interactions":
+            return InteractionTable.from_sensitivity(table)
+        if self.study.kind == "morris":
+            return ScreeningTable.from_sensitivity(table)
+        return table

@@ -1,16 +1,26 @@
-"""Global screening of the blade parameters (issue 18, first step): Morris elementary effects with
-SALib on the parameters' ranges — the design of the runs and the μ*, σ from their results.  A
-parameter whose effects vary from run to run (σ comparable to μ*) acts nonlinearly or together
-with others.  The study that runs the design on the study machinery is the issue's next part."""
+"""Global screening of the blade parameters (issue 18): Morris elementary effects with SALib over
+the Table-1 parameters' ranges, run on the study machinery (cache, resume, local pool or Dask).  A
+parameter whose effects vary from run to run (σ comparable to μ*) acts nonlinearly or together with
+others; then a quadratic response surface is fitted to the runs and SALib's Sobol indices of the
+surface (first order S1, total ST) tell the two apart — ST − S1 is the share of the variance that
+parameter carries only together with others."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import combinations
+from pathlib import Path
 
 import numpy as np
 
+from ..conventions import BLADE_MODELS, finite_or_none
 from ..errors import InputError
+from ..inputs.variants import ELASTIC_ONLY_PARAMETERS, TABLE1_PARAMETERS, TABLE1_UNITS, check_table1_name, nominal_value
+from ..io.files import save_figure, write_json, write_text
+from .definition import AIRSPEED_FACTORS, QUICK_SETTINGS, Configuration, Study, StudyInputs
+from .flap import rows_csv, run_tally
+from .interactions import SCREENING_AIRSPEED_FACTORS, bounds_of, check_ranges, combination
 
 # More runs than this is a study to split or a cluster to ask for: a screening of k parameters
 # takes r (k + 1) runs.
@@ -63,7 +73,347 @@ def morris_effects(bounds: dict, design: np.ndarray, outputs: np.ndarray, levels
         raise InputError(f"a Morris screening needs one finite output per run ({len(design)}), got {outputs.shape}")
     from SALib.analyze import morris as analyze
     res = analyze.analyze(problem, np.asarray(design), outputs, num_levels=levels, seed=seed, num_resamples=10)
-    width = np.array([hi - lo for lo, hi in bounds.values()])
-    # SALib's effects are per unit of the parameter; per range width they compare across parameters
-    return Screening(tuple(bounds), np.asarray(res["mu_star"]) * width, np.asarray(res["mu"]) * width,
-                     np.asarray(res["sigma"]) * width)
+    # SALib takes the steps on the unit cube of the ranges: its effects are already per range width,
+    # which compares across parameters of different units
+    return Screening(tuple(bounds), np.asarray(res["mu_star"]), np.asarray(res["mu"]), np.asarray(res["sigma"]))
+
+
+# σ/μ* above this for a parameter that matters (μ* at least INFLUENTIAL of the largest): its
+# effects depend on where it is taken — nonlinear or interacting (Garcia Sanchez et al. 2014 read
+# σ/μ* > 0.5 as "almost monotonic" at best)
+INTERACTION_RATIO = 0.5
+INFLUENTIAL = 0.1
+DEFAULT_TRAJECTORIES = 4
+QUICK_TRAJECTORIES = 2
+SOBOL_SAMPLES = 2**13
+
+
+@dataclass(frozen=True)
+class Surrogate:
+    """A quadratic response surface on the unit cube of the parameters' ranges: a constant, every
+    parameter linearly, and squares and pairwise products of the ``curved`` ones.
+
+    ``loo_r2`` is the leave-one-out coefficient of determination (1 − PRESS / Σ(y − ȳ)²)."""
+
+    names: tuple
+    curved: tuple
+    coefficients: np.ndarray
+    r2: float
+    loo_r2: float
+
+    def terms(self, x: np.ndarray) -> np.ndarray:
+        return _terms(np.atleast_2d(x), len(self.names), [self.names.index(c) for c in self.curved])
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The surface at unit-cube points (n, k)."""
+        return self.terms(x) @ self.coefficients
+
+
+def _terms(x: np.ndarray, k: int, curved: list) -> np.ndarray:
+    cols = [np.ones(len(x))] + [x[:, i] for i in range(k)] + [x[:, i] ** 2 for i in curved]
+    cols += [x[:, i] * x[:, j] for i, j in combinations(curved, 2)]
+    return np.column_stack(cols)
+
+
+def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, curved) -> Surrogate:
+    """Least squares of the quadratic surface to the runs; ``curved`` (the parameters whose σ/μ* is
+    large, most suspect first) loses its last members until the terms are fewer than the runs and
+    independent on the design."""
+    names = tuple(bounds)
+    lo = np.array([b[0] for b in bounds.values()])
+    width = np.array([b[1] - b[0] for b in bounds.values()])
+    x = (np.asarray(design, dtype=float) - lo) / width
+    y = np.asarray(outputs, dtype=float)
+    curved = [c for c in curved if c in names]
+    while True:
+        idx = [names.index(c) for c in curved]
+        A = _terms(x, len(names), idx)
+        if A.shape[1] < len(y) - 1 and np.linalg.matrix_rank(A) == A.shape[1]:
+            break
+        if not curved:
+            raise InputError(f"{len(y)} runs cannot fit a linear surface in {len(names)} parameters")
+        curved = curved[:-1]
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    residual = y - A @ coef
+    ss = float(np.sum((y - y.mean()) ** 2))
+    hat = np.einsum("ij,ji->i", A, np.linalg.pinv(A))  # leverages: the leave-one-out residuals
+    press = float(np.sum((residual / (1.0 - np.minimum(hat, 1.0 - 1e-12))) ** 2))
+    r2 = 1.0 - float(np.sum(residual**2)) / ss if ss > 0.0 else 1.0
+    loo = 1.0 - press / ss if ss > 0.0 else 1.0
+    return Surrogate(names, tuple(curved), coef, r2, loo)
+
+
+@dataclass(frozen=True)
+class SobolIndices:
+    """First-order and total Sobol indices of a surrogate over uniform inputs on their ranges."""
+
+    names: tuple
+    S1: np.ndarray
+    ST: np.ndarray
+
+
+def sobol_indices(surrogate: Surrogate, samples: int = SOBOL_SAMPLES, seed: int = 0) -> SobolIndices:
+    """SALib's Saltelli/Sobol estimates of S1 and ST of the surface (uniform on the unit cube: the
+    parameters uniform on their ranges)."""
+    from SALib.analyze import sobol as analyze
+    from SALib.sample import sobol as sample
+    k = len(surrogate.names)
+    problem = {"num_vars": k, "names": list(surrogate.names), "bounds": [[0.0, 1.0]] * k}
+    x = sample.sample(problem, samples, calc_second_order=False, seed=seed)
+    res = analyze.analyze(problem, surrogate(x), calc_second_order=False, seed=seed)
+    return SobolIndices(surrogate.names, np.asarray(res["S1"]), np.asarray(res["ST"]))
+
+
+@dataclass(frozen=True)
+class MorrisPlan:
+    """The design of a Morris study: the parameters' ranges, the runs' values (r (k + 1), k) and
+    each run's configuration name."""
+
+    blades: str
+    bounds: tuple
+    trajectories: int
+    levels: int
+    seed: int
+    design: tuple
+    run_names: tuple
+
+    @property
+    def bounds_dict(self) -> dict:
+        return {n: (lo, hi) for n, lo, hi in self.bounds}
+
+
+def morris_study(inputs: StudyInputs, parameters=None, trajectories: int | None = None, levels: int = 4,
+                 seed: int = 0, blades: str = "elastic", aero_model: str = "unsteady", quick: bool = False,
+                 ranges: dict | None = None) -> Study:
+    """The Morris screening of ``parameters`` (default: every Table-1 parameter of ``blades``) over
+    their ranges (the variants file's ± changes, or ``ranges``) on the study machinery; ``quick``:
+    the quick study's coarse identification and two trajectories."""
+    if blades not in BLADE_MODELS:
+        raise InputError(f"unknown blade model {blades!r}; use {' or '.join(BLADE_MODELS)}")
+    if parameters is None:
+        parameters = [n for n in TABLE1_PARAMETERS if blades == "elastic" or n not in ELASTIC_ONLY_PARAMETERS]
+    parameters = list(dict.fromkeys(parameters))
+    for n in parameters:
+        check_table1_name(n, blades)
+    ranges = check_ranges(ranges, blades)
+    unused = sorted(set(ranges) - set(parameters))
+    if unused:
+        raise InputError(f"--range {unused[0]} is not one of the screened parameters ({', '.join(parameters)})")
+    if not (isinstance(levels, int) and 2 <= levels <= 10 and levels % 2 == 0):
+        raise InputError(f"a Morris grid takes an even number of levels from 2 to 10, got {levels!r}")
+    trajectories = trajectories or (QUICK_TRAJECTORIES if quick else DEFAULT_TRAJECTORIES)
+    bounds = bounds_of(parameters, inputs, ranges)
+    design = morris_design(bounds, trajectories, levels, seed)
+    nominal = {n: nominal_value(inputs.propeller, n) for n in parameters}
+    variants, names, by_values = [], [], {}
+    for i, row in enumerate(design):
+        key = tuple(float(v) for v in row)
+        if key not in by_values:  # trajectories may cross: one configuration per point
+            v = combination(dict(zip(parameters, key)), nominal, blades, name=f"morris-{i:04d}")
+            variants.append(v)
+            by_values[key] = v.name
+        names.append(by_values[key])
+    configs = (Configuration("nominal", blades),) + tuple(Configuration(v.name, blades) for v in variants)
+    plan = MorrisPlan(blades, tuple((n, *bounds[n]) for n in parameters), trajectories, levels, seed,
+                      tuple(tuple(float(v) for v in row) for row in design), tuple(names))
+    overrides = {b: dict(v) for b, v in QUICK_SETTINGS.items()} if quick else {}
+    return Study("morris", configs, aero_model, airspeed_factors=AIRSPEED_FACTORS if quick else SCREENING_AIRSPEED_FACTORS,
+                 settings_overrides=overrides, kind="morris", variants=tuple(variants), plan=plan)
+
+
+# what the screening screens: the row's attribute, its scale, its label
+OUTPUTS = {"d_omega_stab_pct": ("d_omega_stab", 100.0, "Δω_stab [%]"), "V_F_m_s": ("V_F", 1.0, "V_F [m/s]")}
+
+
+@dataclass(frozen=True)
+class ScreeningTable:
+    """A Morris study's runs and, per output (Δω_stab in %, V_F in m/s), the elementary effects
+    (or why not: a run without a result or without a value), the parameters flagged as nonlinear or
+    interacting, and the Sobol indices of the surface fitted to the runs where any is flagged."""
+
+    sensitivity: object
+    plan: MorrisPlan
+    effects: dict
+    flagged: dict
+    surrogates: dict
+    sobol: dict
+
+    @property
+    def study(self) -> Study:
+        return self.sensitivity.study
+
+    @property
+    def failures(self) -> dict:
+        return self.sensitivity.failures
+
+    @property
+    def statistics(self) -> dict:
+        return self.sensitivity.statistics
+
+    @property
+    def rows(self) -> tuple:
+        return self.sensitivity.rows
+
+    @classmethod
+    def from_sensitivity(cls, table) -> "ScreeningTable":
+        plan = table.study.plan
+        bounds = plan.bounds_dict
+        design = np.array(plan.design)
+        effects, flagged, surrogates, sobol = {}, {}, {}, {}
+        for key, series in run_outputs(table, plan).items():
+            missing = int(np.sum(~np.isfinite(series)))
+            if missing:
+                effects[key] = (f"{missing} of {len(series)} runs have no {OUTPUTS[key][2].split(' [')[0]} "
+                                + ("(no flutter up to the highest airspeed, or no result)" if key == "V_F_m_s"
+                                   else "(no vertex on the diagonal, or no result)"))
+                continue
+            scr = morris_effects(bounds, design, series, plan.levels, plan.seed)
+            effects[key] = scr
+            big = float(np.max(scr.mu_star)) if len(scr.mu_star) else 0.0
+            flagged[key] = tuple(n for i in np.argsort(-scr.sigma) for n in (scr.names[i],)
+                                 if big > 0.0 and scr.mu_star[i] >= INFLUENTIAL * big
+                                 and scr.sigma[i] > INTERACTION_RATIO * scr.mu_star[i])
+            if flagged[key]:
+                surrogates[key] = fit_surrogate(bounds, design, series, flagged[key])
+                sobol[key] = sobol_indices(surrogates[key], seed=plan.seed)
+        return cls(table, plan, effects, flagged, surrogates, sobol)
+
+    def run_rows(self) -> list:
+        """One row per run of the design: the parameters' values and the outputs."""
+        out = []
+        names = [b[0] for b in self.plan.bounds]
+        series = run_outputs(self.sensitivity, self.plan)
+        for i, (run, values) in enumerate(zip(self.plan.run_names, self.plan.design)):
+            row = {"run": i, "configuration": run, **dict(zip(names, values))}
+            row.update({k: finite_or_none(float(v[i])) for k, v in series.items()})
+            out.append(_Values(row))
+        return out
+
+    def effect_rows(self) -> list:
+        out = []
+        for key, scr in self.effects.items():
+            if not isinstance(scr, Screening):
+                continue
+            ind = self.sobol.get(key)
+            for i, n in enumerate(scr.names):
+                out.append(_Values({"output": key, "parameter": n, "mu_star": float(scr.mu_star[i]),
+                                    "mu": float(scr.mu[i]), "sigma": float(scr.sigma[i]),
+                                    "sigma_over_mu_star": finite_or_none(float(scr.sigma[i] / scr.mu_star[i])
+                                                                         if scr.mu_star[i] > 0 else math.nan),
+                                    "S1": None if ind is None else float(ind.S1[i]),
+                                    "ST": None if ind is None else float(ind.ST[i])}))
+        return out
+
+    def to_dict(self) -> dict:
+        effects = {}
+        for key, scr in self.effects.items():
+            if isinstance(scr, Screening):
+                effects[key] = {"ranking": scr.ranking(), "flagged": list(self.flagged.get(key, ())),
+                                "parameters": {n: {"mu_star": float(scr.mu_star[i]), "mu": float(scr.mu[i]),
+                                                   "sigma": float(scr.sigma[i])} for i, n in enumerate(scr.names)}}
+                if key in self.sobol:
+                    s, ind = self.surrogates[key], self.sobol[key]
+                    effects[key]["sobol"] = {"surrogate_r2": s.r2, "surrogate_loo_r2": s.loo_r2,
+                                             "curved": list(s.curved),
+                                             "S1": dict(zip(ind.names, map(float, ind.S1))),
+                                             "ST": dict(zip(ind.names, map(float, ind.ST)))}
+            else:
+                effects[key] = {"not_computed": scr}
+        return {"study": self.study.name, "blades": self.plan.blades, "aero_model": self.study.aero_model,
+                "bounds": {n: [lo, hi] for n, lo, hi in self.plan.bounds}, "trajectories": self.plan.trajectories,
+                "levels": self.plan.levels, "seed": self.plan.seed, "effects": effects,
+                "runs": [r.values() for r in self.run_rows()], "failures": self.failures,
+                "statistics": self.statistics}
+
+    def plot(self):
+        from ..present.plots import plot_morris
+        return plot_morris(self, {k: OUTPUTS[k][2] for k in OUTPUTS})
+
+
+@dataclass(frozen=True)
+class _Values:
+    data: dict
+
+    def values(self) -> dict:
+        return self.data
+
+
+def run_outputs(table, plan: MorrisPlan) -> dict:
+    """Output name → (n_runs,) values of the design's runs (NaN: no result or no value)."""
+    out = {}
+    for key, (attr, scale, _) in OUTPUTS.items():
+        values = []
+        for run in plan.run_names:
+            try:
+                r = table.row(run, plan.blades)
+            except KeyError:
+                values.append(math.nan)
+                continue
+            values.append(scale * (r.d_omega_stab if attr == "d_omega_stab" else r.result.V_F_m_s))
+        out[key] = np.array(values, dtype=float)
+    return out
+
+
+def _fmt(x, spec: str) -> str:
+    return "—" if x is None or not math.isfinite(x) else format(x + 0.0, spec)
+
+
+def morris_report(table: ScreeningTable, context: dict, chart: Path) -> str:
+    plan, s = table.plan, table.study
+    lines = [f"# Morris screening — {context.get('propeller', '')}, {plan.blades} blades", "",
+             f"{s.aero_model} aerodynamics; operating points at {', '.join(f'{f:g}' for f in s.airspeed_factors)} × "
+             f"V_ref = {context.get('airspeeds', '')} m/s.  {plan.trajectories} trajectories on a {plan.levels}-level "
+             f"grid (seed {plan.seed}): {len(plan.design)} runs, {len(set(plan.run_names))} distinct.  Created "
+             f"{context.get('created_utc', '')}.", "", run_tally(f"{len(table.rows)} configurations", table.statistics),
+             "", "| parameter | range | unit |", "|---|---|---|"]
+    lines += [f"| {n} | {lo:g} … {hi:g} | {TABLE1_UNITS.get(n, '-')} |" for n, lo, hi in plan.bounds]
+    lines += ["", "μ* (mean |elementary effect|), μ (mean effect) and σ (their spread), each in the output's unit per "
+              "full range of the parameter.  σ/μ* > 0.5 on a parameter with μ* ≥ 10 % of the largest flags an effect "
+              "that depends on where it is taken (nonlinear or interacting); then a quadratic surface is fitted to the "
+              "runs and its Sobol indices separate the two: ST − S1 is the variance share the parameter carries only "
+              "together with others.", "", f"![μ*, σ]({chart.name})", ""]
+    for key, (_, _, label) in OUTPUTS.items():
+        scr = table.effects.get(key)
+        lines += [f"## {label}", ""]
+        if not isinstance(scr, Screening):
+            lines += [f"Not computed: {scr}.", ""]
+            continue
+        ind = table.sobol.get(key)
+        lines += ["| rank | parameter | μ* | μ | σ | σ/μ* | S1 | ST |", "|---:|---|---:|---:|---:|---:|---:|---:|"]
+        order = list(np.argsort(-scr.mu_star))
+        for rank, i in enumerate(order, 1):
+            ratio = scr.sigma[i] / scr.mu_star[i] if scr.mu_star[i] > 0 else math.nan
+            lines.append(f"| {rank} | {scr.names[i]} | {scr.mu_star[i]:.4g} | {scr.mu[i]:+.4g} | {scr.sigma[i]:.4g} | "
+                         f"{_fmt(ratio, '.2f')} | {_fmt(ind.S1[i] if ind else math.nan, '.3f')} | "
+                         f"{_fmt(ind.ST[i] if ind else math.nan, '.3f')} |")
+        if ind is not None:
+            sur = table.surrogates[key]
+            lines += ["", f"Flagged: {', '.join(table.flagged[key])}.  Surface: linear in every parameter, quadratic "
+                      f"and pairwise in {', '.join(sur.curved) or 'none'}; R² {sur.r2:.4f}, leave-one-out R² "
+                      f"{sur.loo_r2:.4f}" + (" — the surface does not predict the runs well: read S1 and ST as rough"
+                                             if sur.loo_r2 < 0.8 else "") + "."]
+        else:
+            lines += ["", "No parameter flagged: the effects are close to linear and additive over the ranges "
+                      "(no Sobol analysis)."]
+        lines.append("")
+    if table.failures:
+        lines += ["## No result", ""] + [f"- {k}: {v}" for k, v in table.failures.items()]
+    return "\n".join(lines) + "\n"
+
+
+RUN_COLUMNS_TAIL = tuple(OUTPUTS)
+EFFECT_COLUMNS = ("output", "parameter", "mu_star", "mu", "sigma", "sigma_over_mu_star", "S1", "ST")
+
+
+def write_morris_outputs(table: ScreeningTable, out_dir: str | Path, context: dict) -> list[Path]:
+    """``morris_runs.csv`` (the design and its outputs), ``morris.csv`` (the effects), ``morris.json``,
+    ``morris.png`` and ``report.md``."""
+    out = Path(out_dir)
+    paths = {n: out / n for n in ("morris_runs.csv", "morris.csv", "morris.json", "morris.png", "report.md")}
+    columns = ("run", "configuration") + tuple(b[0] for b in table.plan.bounds) + RUN_COLUMNS_TAIL
+    write_text(paths["morris_runs.csv"], rows_csv(columns, table.run_rows()))
+    write_text(paths["morris.csv"], rows_csv(EFFECT_COLUMNS, table.effect_rows()))
+    write_json(paths["morris.json"], table.to_dict())
+    save_figure(table.plot(), paths["morris.png"])
+    write_text(paths["report.md"], morris_report(table, context, paths["morris.png"]))
+    return list(paths.values())

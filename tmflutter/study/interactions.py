@@ -1,0 +1,307 @@
+"""Two-parameter maps (issue 18): Δω_stab and ΔV_F over a grid of two Table-1 blade parameters
+changed together, each against its blade model's nominal, with what is not additive — the
+interaction I(a, b) = Δ(a, b) − Δ(a, b₀) − Δ(a₀, b), where a₀, b₀ are the nominal values (always
+levels of the grid)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..conventions import BLADE_MODELS, finite_or_none
+from ..errors import InputError
+from ..inputs.variants import (TABLE1_PARAMETERS, CombinedVariant, check_table1_name, nominal_value, parameter_range,
+                               parameter_variant)
+from ..io.files import save_figure, write_json, write_text
+from .definition import AIRSPEED_FACTORS, QUICK_SETTINGS, Configuration, Study, StudyInputs
+from .flap import rows_csv, run_tally
+
+# the issue's maps (elastic blades); rigid blades have no stiffness to vary
+DEFAULT_PAIRS = {"elastic": (("sweep", "GJ"), ("CL0", "EI_oop"), ("CLa", "sweep")),
+                 "rigid": (("CLa", "sweep"), ("CL0", "CMa"))}
+MAX_LEVELS = 9
+MAX_GRID_POINTS = 400
+# the interaction and screening studies fly up to 1.5 × V_ref: the paper study's 1.2 leaves the
+# elastic blade's V_F (163 m/s nominal, 170 m/s the top) out of range for many combinations (the
+# quick settings keep the paper study's airspeeds)
+SCREENING_AIRSPEED_FACTORS = AIRSPEED_FACTORS + (1.5,)
+
+
+def combination(values: dict, nominal: dict, blades: str, name: str | None = None) -> CombinedVariant | None:
+    """The variant that sets the Table-1 parameters to ``values`` (name → value); None where every
+    value is the nominal's (the nominal configuration itself).  Named after the changed values
+    (``CLa7.2483-sweep0.1``) unless ``name`` is given."""
+    changed = {n: v for n, v in values.items() if not math.isclose(v, nominal[n], rel_tol=1e-12, abs_tol=1e-15)}
+    if not changed and name is None:
+        return None
+    parts = tuple(parameter_variant(n, v) for n, v in values.items()) if name else \
+        tuple(parameter_variant(n, v) for n, v in changed.items())
+    return CombinedVariant(name or "-".join(f"{n}{v:.6g}" for n, v in changed.items()), parts)
+
+
+def check_ranges(ranges: dict | None, blades: str) -> dict:
+    """User ranges (name → (low, high)): Table-1 names, finite, of positive width."""
+    out = {}
+    for name, (lo, hi) in (ranges or {}).items():
+        check_table1_name(name, blades)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise InputError(f"the range of {name} must be finite, got {lo:g} … {hi:g}")
+        if not hi > lo:
+            raise InputError(f"the range of {name}, {lo:g} … {hi:g}, has no width: give LOW < HIGH")
+        if TABLE1_PARAMETERS[name][1] == "scale" and lo <= 0.0:
+            raise InputError(f"the range of {name} scales a stiffness: it must stay above 0, got {lo:g}")
+        out[name] = (float(lo), float(hi))
+    return out
+
+
+def bounds_of(names, inputs: StudyInputs, ranges: dict) -> dict:
+    """name → (low, high): the user's range, else the variants file's (SPEC §5's ± changes)."""
+    return {n: ranges.get(n) or parameter_range(inputs.propeller, inputs.variants, n) for n in names}
+
+
+@dataclass(frozen=True)
+class InteractionPlan:
+    """The grid of an interaction study.
+
+    Parameters
+    ----------
+    blades : str
+    pairs : tuple of (str, str)
+        The Table-1 parameters mapped together.
+    levels : tuple of (str, tuple of float)
+        Each parameter's grid values, its nominal among them, ascending.
+    nominal : tuple of (str, float)
+    """
+
+    blades: str
+    pairs: tuple
+    levels: tuple
+    nominal: tuple
+
+    def levels_of(self, name: str) -> tuple:
+        return dict(self.levels)[name]
+
+    def point(self, a: str, va: float, b: str, vb: float) -> Configuration:
+        nominal = dict(self.nominal)
+        v = combination({a: va, b: vb}, nominal, self.blades)
+        return Configuration("nominal" if v is None else v.name, self.blades)
+
+
+def interactions_study(inputs: StudyInputs, pairs=None, n_levels: int = 3, blades: str = "elastic",
+                       aero_model: str = "unsteady", quick: bool = False, ranges: dict | None = None) -> Study:
+    """The maps of ``pairs`` (default: the issue's) on ``blades``: ``n_levels`` equally spaced values
+    over each parameter's range, with its nominal value added where it is not one of them."""
+    if blades not in BLADE_MODELS:
+        raise InputError(f"unknown blade model {blades!r}; use {' or '.join(BLADE_MODELS)}")
+    pairs = tuple(tuple(p) for p in (pairs or DEFAULT_PAIRS[blades]))
+    for a, b in pairs:
+        check_table1_name(a, blades)
+        check_table1_name(b, blades)
+        if a == b:
+            raise InputError(f"a map needs two different parameters, got {a} twice")
+    if not (isinstance(n_levels, int) and 2 <= n_levels <= MAX_LEVELS):
+        raise InputError(f"a map takes 2 to {MAX_LEVELS} levels per parameter, got {n_levels!r}")
+    ranges = check_ranges(ranges, blades)
+    names = list(dict.fromkeys(n for p in pairs for n in p))
+    unused = sorted(set(ranges) - set(names))
+    if unused:
+        raise InputError(f"--range {unused[0]} is not a parameter of the maps ({', '.join(names)})")
+    bounds = bounds_of(names, inputs, ranges)
+    nominal = {n: nominal_value(inputs.propeller, n) for n in names}
+    levels = {}
+    for n in names:
+        lo, hi = bounds[n]
+        values = list(np.linspace(lo, hi, n_levels))
+        if not any(math.isclose(v, nominal[n], rel_tol=1e-12, abs_tol=1e-15) for v in values):
+            values.append(nominal[n])
+        levels[n] = tuple(sorted(float(v) for v in values))
+    points = sum(len(levels[a]) * len(levels[b]) for a, b in pairs)
+    if points > MAX_GRID_POINTS:
+        raise InputError(f"the maps have {points} grid points, more than the {MAX_GRID_POINTS} an interaction study "
+                         "may take: fewer levels or pairs")
+    plan = InteractionPlan(blades, pairs, tuple(levels.items()), tuple(nominal.items()))
+    variants, configs = {}, [Configuration("nominal", blades)]
+    for a, b in pairs:
+        for va in levels[a]:
+            for vb in levels[b]:
+                v = combination({a: va, b: vb}, nominal, blades)
+                if v is not None and v.name not in variants:
+                    variants[v.name] = v
+                    configs.append(Configuration(v.name, blades))
+    overrides = {b: dict(v) for b, v in QUICK_SETTINGS.items()} if quick else {}
+    return Study("interactions", tuple(configs), aero_model, airspeed_factors=AIRSPEED_FACTORS if quick else SCREENING_AIRSPEED_FACTORS,
+                 settings_overrides=overrides, kind="interactions", variants=tuple(variants.values()), plan=plan)
+
+
+@dataclass(frozen=True)
+class InteractionCell:
+    """One grid point of a map: the two values, the result's row (None: no result) and its change
+    split into the additive part (the two one-parameter lines through the nominal) and the rest."""
+
+    pair: tuple
+    a_value: float
+    b_value: float
+    row: object
+    additive: dict
+    interaction: dict
+
+    def values(self) -> dict:
+        a, b = self.pair
+        out = {"pair": f"{a}×{b}", "a": a, "a_value": self.a_value, "b": b, "b_value": self.b_value}
+        r = self.row
+        res = r.result if r is not None else None
+        out.update({
+            "omega_stab_rad_s": finite_or_none(res.omega_stab_rad_s) if res else None,
+            "d_omega_stab": finite_or_none(r.d_omega_stab) if r else None,
+            "d_omega_stab_additive": finite_or_none(self.additive["d_omega_stab"]),
+            "d_omega_stab_interaction": finite_or_none(self.interaction["d_omega_stab"]),
+            "V_F_m_s": finite_or_none(res.V_F_m_s) if res else None,
+            "dV_F_m_s": finite_or_none(r.dV_F_m_s) if r else None,
+            "dV_F_additive_m_s": finite_or_none(self.additive["dV_F_m_s"]),
+            "dV_F_interaction_m_s": finite_or_none(self.interaction["dV_F_m_s"]),
+            "V_max_m_s": res.V_max_m_s if res else None,
+            "status": "ok" if r is not None else "no result"})
+        return out
+
+
+INTERACTION_COLUMNS = ("pair", "a", "a_value", "b", "b_value", "omega_stab_rad_s", "d_omega_stab",
+                       "d_omega_stab_additive", "d_omega_stab_interaction", "V_F_m_s", "dV_F_m_s", "dV_F_additive_m_s",
+                       "dV_F_interaction_m_s", "V_max_m_s", "status")
+QUANTITIES = ("d_omega_stab", "dV_F_m_s")
+
+
+@dataclass(frozen=True)
+class InteractionTable:
+    """The maps of an interaction study, read off its sensitivity table (the changes against the
+    nominal)."""
+
+    sensitivity: object
+    plan: InteractionPlan
+
+    @classmethod
+    def from_sensitivity(cls, table) -> "InteractionTable":
+        return cls(table, table.study.plan)
+
+    @property
+    def study(self) -> Study:
+        return self.sensitivity.study
+
+    @property
+    def failures(self) -> dict:
+        return self.sensitivity.failures
+
+    @property
+    def statistics(self) -> dict:
+        return self.sensitivity.statistics
+
+    @property
+    def rows(self) -> tuple:
+        return self.sensitivity.rows
+
+    def _row(self, config: Configuration):
+        try:
+            return self.sensitivity.row(config.variant, config.blades)
+        except KeyError:
+            return None
+
+    def _delta(self, row, quantity: str) -> float:
+        return math.nan if row is None else float(getattr(row, quantity))
+
+    def cells(self, pair: tuple) -> list[InteractionCell]:
+        """The grid of ``pair`` (a, b), a's values outer."""
+        a, b = pair
+        plan = self.plan
+        nominal = dict(plan.nominal)
+        out = []
+        for va in plan.levels_of(a):
+            line_a = self._row(plan.point(a, va, b, nominal[b]))
+            for vb in plan.levels_of(b):
+                row = self._row(plan.point(a, va, b, vb))
+                line_b = self._row(plan.point(a, nominal[a], b, vb))
+                additive = {q: self._delta(line_a, q) + self._delta(line_b, q) for q in QUANTITIES}
+                interaction = {q: self._delta(row, q) - additive[q] for q in QUANTITIES}
+                out.append(InteractionCell(pair, va, vb, row, additive, interaction))
+        return out
+
+    def grid(self, pair: tuple, quantity: str, part: str = "total") -> np.ndarray:
+        """(n_a, n_b) of ``quantity`` (``d_omega_stab`` or ``dV_F_m_s``): ``total``, ``additive`` or
+        ``interaction``."""
+        a, b = pair
+        cells = self.cells(pair)
+        if part == "total":
+            values = [self._delta(c.row, quantity) for c in cells]
+        else:
+            values = [getattr(c, part)[quantity] for c in cells]
+        return np.array(values).reshape(len(self.plan.levels_of(a)), len(self.plan.levels_of(b)))
+
+    def non_additivity(self, pair: tuple, quantity: str) -> float:
+        """Largest |interaction| over the grid against the largest |Δ| (NaN: a value missing)."""
+        total, inter = self.grid(pair, quantity), self.grid(pair, quantity, "interaction")
+        if not np.all(np.isfinite(total)):
+            return math.nan
+        big = np.max(np.abs(total))
+        return float(np.max(np.abs(inter)) / big) if big > 0.0 else 0.0
+
+    def csv_text(self) -> str:
+        return rows_csv(INTERACTION_COLUMNS, [c for p in self.plan.pairs for c in self.cells(p)])
+
+    def to_dict(self) -> dict:
+        return {"study": self.study.name, "blades": self.plan.blades, "aero_model": self.study.aero_model,
+                "levels": {n: list(v) for n, v in self.plan.levels},
+                "pairs": [{"a": a, "b": b, "non_additivity": {q: finite_or_none(self.non_additivity((a, b), q))
+                                                              for q in QUANTITIES},
+                           "cells": [c.values() for c in self.cells((a, b))]} for a, b in self.plan.pairs],
+                "failures": self.failures, "statistics": self.statistics}
+
+    def plot(self):
+        from ..present.plots import plot_interaction_maps
+        return plot_interaction_maps(self)
+
+
+def _fmt(x, spec: str, scale: float = 1.0) -> str:
+    return "—" if x is None or not math.isfinite(x) else format(scale * x + 0.0, spec)
+
+
+def interactions_report(table: InteractionTable, context: dict, chart: Path) -> str:
+    plan, s = table.plan, table.study
+    lines = [f"# Two-parameter maps — {context.get('propeller', '')}, {plan.blades} blades", "",
+             f"{s.aero_model} aerodynamics; operating points at {', '.join(f'{f:g}' for f in s.airspeed_factors)} × "
+             f"V_ref = {context.get('airspeeds', '')} m/s (pylon at 1 × V_ref, aircraft over the range).  Created "
+             f"{context.get('created_utc', '')}.", "", run_tally(f"{len(table.rows)} configurations", table.statistics), "",
+             "Δω_stab (relative, positive = less stable) and ΔV_F [m/s] (negative = less stable) against the nominal; "
+             "I = Δ(a, b) − Δ(a, b₀) − Δ(a₀, b) is what the two one-parameter changes through the nominal (a₀, b₀) "
+             "do not add up to — zero where the parameters act independently.", "", f"![maps]({chart.name})", ""]
+    nominal = dict(plan.nominal)
+    for a, b in plan.pairs:
+        na = {q: table.non_additivity((a, b), q) for q in QUANTITIES}
+        lines += [f"## {a} × {b}", "",
+                  f"Nominal {a} = {nominal[a]:g}, {b} = {nominal[b]:g}.  Largest |I| / largest |Δ| on the grid: "
+                  f"ω_stab {_fmt(na['d_omega_stab'], '.1f', 100)} %, V_F {_fmt(na['dV_F_m_s'], '.1f', 100)} %.", "",
+                  f"| {a} | {b} | ω_stab [rad/s] | Δω_stab [%] | I [%] | V_F [m/s] | ΔV_F [m/s] | I [m/s] |",
+                  "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        for c in table.cells((a, b)):
+            v = c.values()
+            vf = _fmt(v["V_F_m_s"], ".2f")
+            if v["V_F_m_s"] is None and v["V_max_m_s"] is not None:
+                vf = f"> {v['V_max_m_s']:.1f}"
+            lines.append(f"| {c.a_value:g} | {c.b_value:g} | {_fmt(v['omega_stab_rad_s'], '.4f')} | "
+                         f"{_fmt(v['d_omega_stab'], '+.3f', 100)} | {_fmt(v['d_omega_stab_interaction'], '+.3f', 100)} | "
+                         f"{vf} | {_fmt(v['dV_F_m_s'], '+.2f')} | {_fmt(v['dV_F_interaction_m_s'], '+.2f')} |")
+        lines.append("")
+    if table.failures:
+        lines += ["## No result", ""] + [f"- {k}: {v}" for k, v in table.failures.items()]
+    return "\n".join(lines) + "\n"
+
+
+def write_interaction_outputs(table: InteractionTable, out_dir: str | Path, context: dict) -> list[Path]:
+    """``interactions.csv``, ``interactions.json``, ``interactions.png`` and ``report.md``."""
+    out = Path(out_dir)
+    paths = {n: out / n for n in ("interactions.csv", "interactions.json", "interactions.png", "report.md")}
+    write_text(paths["interactions.csv"], table.csv_text())
+    write_json(paths["interactions.json"], table.to_dict())
+    save_figure(table.plot(), paths["interactions.png"])
+    write_text(paths["report.md"], interactions_report(table, context, paths["interactions.png"]))
+    return list(paths.values())
