@@ -553,7 +553,7 @@ def cmd_aircraft(args) -> int:
 def cmd_explain(args) -> int:
     """The flutter point's gradient with the derivatives, or a change against a reference split into
     the derivatives' shares (issue 18)."""
-    from .analysis.explain import aircraft_gradient, derivatives_at, explanation, pylon_gradient
+    from .analysis.explain import aircraft_gradient, check_comparable, derivatives_at, explanation, pylon_gradient
     from .io.hdf5 import read_aircraft_model
     from .inputs.pylon import PylonModel
     if args.plot:
@@ -572,6 +572,8 @@ def cmd_explain(args) -> int:
         aircraft = read_aircraft_model(args.aircraft_model)
         solve = lambda t: aircraft_gradient(aircraft, t)  # noqa: E731
         at = lambda t, g: derivatives_at(t, g.airspeed_m_s)  # noqa: E731
+    if ref is not None:
+        check_comparable(tm, ref, args.op if args.model == "pylon" else None)
     out = explanation(solve, at, tm, ref)
     _finish(args, out, (lambda: _plot_explain(out)) if args.plot else None)
     if not args.json:
@@ -635,7 +637,7 @@ def cmd_sensitivity(args) -> int:
     else:
         if any(v is not None for v in grid.values()):
             raise InputError("--nacelle-scales, --rpm-fractions, --collective-offsets, --weakened-scale and --blades "
-                             "belong to the wingtip study (--study wingtip)")
+                             "belong to the wingtip study (--study wingtip; --blades also to interactions and morris)")
         inputs = StudyInputs.from_files(args.propeller, args.variants, args.pylon_model, args.aircraft_model)
         study = _screening_study(args, inputs) if args.study in ("interactions", "morris") else \
             Study.named(args.study, inputs.variants, args.aero)

@@ -133,12 +133,19 @@ def test_the_quick_study_report_splits_every_change(quick_study_dir):
 
 def test_explain_refuses_what_it_cannot_explain(tmp_path, capsys):
     """One line and exit 2: an aircraft from one airspeed, an operating point the file does not hold,
-    a plot path of an unknown type (nothing written)."""
+    a plot path of an unknown type (nothing written), a reference flown at another density or
+    airspeed (the split would credit the blades with a change of flight condition)."""
     from tmflutter.cli import main
     path = REFERENCE / "g5_rigid_unsteady.h5"
+    tm = read_transfer_matrix(path)
+    thin, fast = tmp_path / "thin.h5", tmp_path / "fast.h5"
+    write_transfer_matrix(thin, replace(tm, density_kg_m3=0.9 * tm.density_kg_m3))
+    write_transfer_matrix(fast, replace(tm, airspeed_m_s=tm.airspeed_m_s + 1.0))
     for argv, message in (([str(path), "--model", "aircraft"], "two or more airspeeds"),
                           ([str(path), "--op", "2"], "--op 2 is out of range"),
-                          ([str(path), "--plot", str(tmp_path / "bars.xyz")], "must end in .png, .pdf or .svg")):
+                          ([str(path), "--plot", str(tmp_path / "bars.xyz")], "must end in .png, .pdf or .svg"),
+                          ([str(path), "--reference", str(thin)], "at density 1.225 kg/m^3, the reference"),
+                          ([str(fast), "--reference", str(path)], "at airspeed 143 m/s, the reference")):
         assert main(["explain", *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and message in err[0], err

@@ -303,6 +303,25 @@ def derivatives_at(tm: TransferMatrix, airspeed_m_s: float, op: int | None = Non
     return out
 
 
+def check_comparable(tm: TransferMatrix, reference: TransferMatrix, op: int | None = None) -> None:
+    """Refuse a reference flown otherwise: at operating point ``op`` (the pylon) or at every one
+    (the aircraft, which needs the same airspeeds) the same airspeed, rotor speed and density —
+    a split of the change into the derivatives' shares compares blades, not flight conditions."""
+    pairs = [(op, op)] if op is not None else None
+    if pairs is None:
+        if len(tm.airspeed_m_s) != len(reference.airspeed_m_s):
+            raise InputError(f"{tm.label} has {len(tm.airspeed_m_s)} operating points, the reference "
+                             f"{reference.label} {len(reference.airspeed_m_s)}: compare files flown alike")
+        pairs = list(zip(np.argsort(tm.airspeed_m_s), np.argsort(reference.airspeed_m_s)))
+    for i, j in pairs:
+        for what, unit, a, b in (("airspeed", "m/s", tm.airspeed_m_s, reference.airspeed_m_s),
+                                 ("rotor speed", "rad/s", tm.rotor_speed_rad_s, reference.rotor_speed_rad_s),
+                                 ("density", "kg/m^3", tm.density_kg_m3, reference.density_kg_m3)):
+            if not math.isclose(float(a[i]), float(b[j]), rel_tol=1e-9):
+                raise InputError(f"{tm.label} is at {what} {float(a[i]):.6g} {unit}, the reference {reference.label} at "
+                                 f"{float(b[j]):.6g} {unit}: compare files flown alike")
+
+
 def explanation(solve, derivatives_of, tm: TransferMatrix, reference: TransferMatrix | None = None) -> dict:
     """The JSON form of ``tmflutter explain``: the file's gradient (``solve(tm)`` → FlutterGradient)
     and derivatives (``derivatives_of(tm, gradient)``); with a reference, the change split at the

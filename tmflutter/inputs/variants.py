@@ -132,8 +132,9 @@ def check_table1_name(name: str, blades: str | None = None) -> None:
     """Refuse a name that is not a Table-1 parameter (with the closest one), or a stiffness on rigid
     blades."""
     if name not in TABLE1_PARAMETERS:
-        close = difflib.get_close_matches(name, list(TABLE1_PARAMETERS), n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        lower = {n.lower(): n for n in TABLE1_PARAMETERS}  # a wrong case is the likeliest slip
+        close = difflib.get_close_matches(name.lower(), list(lower), n=1)
+        hint = f" (did you mean '{lower[close[0]]}'?)" if close else ""
         raise InputError(f"'{name}' is not a blade parameter of Table 1{hint}; use {', '.join(TABLE1_PARAMETERS)}")
     if blades == "rigid" and name in ELASTIC_ONLY_PARAMETERS:
         raise InputError(f"{name} is a stiffness of elastic blades: drop it or use --blades elastic")

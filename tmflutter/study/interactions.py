@@ -22,7 +22,7 @@ from .flap import rows_csv, run_tally
 # the maps (elastic blades); rigid blades have no stiffness to vary
 DEFAULT_PAIRS = {"elastic": (("sweep", "GJ"), ("CL0", "EI_oop"), ("CLa", "sweep")),
                  "rigid": (("CLa", "sweep"), ("CL0", "CMa"))}
-MAX_LEVELS = 9
+MAX_LEVELS = 10
 MAX_GRID_POINTS = 400
 # the interaction and screening studies fly up to 1.5 × V_ref: the paper study's 1.2 leaves the
 # elastic blade's V_F (163 m/s nominal, 170 m/s the top) out of range for many combinations (the

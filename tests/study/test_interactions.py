@@ -1,0 +1,241 @@
+"""Issue 18: the two-parameter maps and the Morris screening on the study machinery — combined
+variants against their parts, Table 1's ranges, the quick runs from the README commands against the
+quick study's one-at-a-time variants and against a plain recomputation of the elementary effects,
+Sobol indices of the fitted surface against closed forms, and bad input."""
+
+import csv
+import json
+import math
+import shutil
+import subprocess
+import sys
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tmflutter.cli import main
+from tmflutter.errors import InputError
+from tmflutter.inputs.variants import CombinedVariant, Variant, parameter_range, parameter_variant
+from tmflutter.study.screening import (MorrisPlan, ScreeningTable, fit_surrogate, morris_design, sobol_indices)
+
+from support import ROOT
+
+CLI = [sys.executable, "-m", "tmflutter.cli", "sensitivity"]
+
+
+def test_a_combination_is_its_parts_applied_together(g5, variants):
+    """CLα = 7.2483, sweep 0.1 m and GJ × 1.1 together: the blade each part makes, field by field."""
+    prop, _ = g5
+    combo = CombinedVariant("c", (parameter_variant("CLa", 7.2483), parameter_variant("sweep", 0.1),
+                                  parameter_variant("GJ", 1.1)))
+    assert combo.blades == ("elastic",)
+    got = combo.apply(prop, "elastic")
+    assert got.variant == "c"
+    assert got.airfoil == variants["CLa_const_plus"].apply(prop, "elastic").airfoil
+    assert (got.blade.sweep_m, got.blade.sweep_kind) == (0.1, "aerodynamic")
+    assert got.blade.elastic == variants["GJ_plus"].apply(prop, "elastic").blade.elastic
+    with pytest.raises(InputError, match="defined for elastic blades only"):
+        combo.apply(prop, "rigid")
+    with pytest.raises(InputError, match="two changes of the same blade field"):
+        CombinedVariant("d", (parameter_variant("sweep", 0.1), Variant("g", "sweep", "geometric_sweep", 0.1,
+                                                                         ("rigid", "elastic"))))
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("CLa", (5.9305, 7.2483)), ("CLa_grad", (-0.6589, 0.6589)), ("CL0", (-0.5, 0.5)), ("CL0_grad", (-0.5, 0.5)),
+    ("CMa", (-0.2, 0.2)), ("CMa_grad", (-0.2, 0.2)), ("CD0", (0.0, 0.015)), ("CD0_grad", (0.0, 0.015)),
+    ("sweep", (0.0, 0.1)), ("EI_oop", (0.9, 1.1)), ("EI_ip", (0.9, 1.1)), ("GJ", (0.9, 1.1)),
+])
+def test_the_ranges_are_spec_table_1s(g5, variants, name, expected):
+    """SPEC §5: from the nominal G5 blade to the ± changes (CD0 and sweep one-sided)."""
+    assert parameter_range(g5[0], variants, name) == pytest.approx(expected, abs=1e-12)
+
+
+# ---- the README commands, quick settings ------------------------------------------------------
+
+
+def _with_the_quick_studys_cache(quick_study_dir, tmp_path):
+    """A new output directory holding the quick study's cache (its nominal is reused)."""
+    out = tmp_path / "out"
+    shutil.copytree(quick_study_dir[0] / "cache", out / "cache")
+    return out
+
+
+def _rows(path):
+    return list(csv.DictReader(path.read_text().splitlines()))
+
+
+def test_the_map_runs_from_the_readme_command(quick_study_dir, tmp_path):
+    """CMa × sweep on rigid blades, quick settings: the map's one-parameter points are the quick
+    study's CMa_const_± and sweep_plus (the same blades under other names: the same ω_stab and V_F),
+    its nominal comes from the cache, and I = Δ − (the two one-parameter Δs) on every cell."""
+    out = _with_the_quick_studys_cache(quick_study_dir, tmp_path)
+    proc = subprocess.run(CLI + ["--study", "interactions", "--blades", "rigid", "--pairs", "CMa:sweep", "--levels", "2",
+                                 "--quick", "--jobs", "2", "--quiet", "-o", str(out)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    assert "5 reused" in proc.stderr  # the nominal's five operating points
+    for name in ("interactions.csv", "interactions.json", "interactions.png", "report.md"):
+        assert (out / name).stat().st_size > 0
+    cells = {(float(r["a_value"]), float(r["b_value"])): r for r in _rows(out / "interactions.csv")}
+    assert sorted(cells) == [(-0.2, 0.0), (-0.2, 0.1), (0.0, 0.0), (0.0, 0.1), (0.2, 0.0), (0.2, 0.1)]
+    one_at_a_time = {r["variant"]: r for r in _rows(quick_study_dir[0] / "sensitivity.csv") if r["blades"] == "rigid"}
+    for point, variant in (((0.2, 0.0), "CMa_const_plus"), ((-0.2, 0.0), "CMa_const_minus"), ((0.0, 0.1), "sweep_plus"),
+                           ((0.0, 0.0), "nominal")):
+        for column in ("omega_stab_rad_s", "V_F_m_s"):
+            assert float(cells[point][column]) == pytest.approx(float(one_at_a_time[variant][column]), rel=1e-9), \
+                (point, column)
+    for r in cells.values():
+        for q, unit in (("d_omega_stab", ""), ("dV_F", "_m_s")):
+            total = float(r[f"{q}{unit}"])
+            line_a = float(cells[(float(r["a_value"]), 0.0)][f"{q}{unit}"])
+            line_b = float(cells[(0.0, float(r["b_value"]))][f"{q}{unit}"])
+            assert float(r[f"{q}_interaction{unit}"]) == pytest.approx(total - line_a - line_b, abs=1e-12)
+    # the corner is genuinely two changes: not one of the one-at-a-time points
+    assert float(cells[(0.2, 0.1)]["omega_stab_rad_s"]) != pytest.approx(float(cells[(0.0, 0.1)]["omega_stab_rad_s"]),
+                                                                          rel=1e-4)
+    assert "## CMa × sweep" in (out / "report.md").read_text()
+
+
+def test_the_morris_screening_runs_from_the_readme_command(quick_study_dir, tmp_path):
+    """The G5 screening on the quick settings (rigid blades, two trajectories): nine Table-1
+    parameters, every run identified; μ*, μ, σ in morris.csv equal a plain recomputation from the
+    runs in morris_runs.csv (steps on the unit cube of the ranges); and the effects of sweep and CMa
+    have the sign of the quick study's one-at-a-time changes over the same ranges and lie within a
+    factor 1.5 of them (the Morris steps start from other blades: CD0 ≥ 0 there, 0 at the nominal)."""
+    out = _with_the_quick_studys_cache(quick_study_dir, tmp_path)
+    proc = subprocess.run(CLI + ["--study", "morris", "--blades", "rigid", "--quick", "--jobs", "2", "--quiet",
+                                 "-o", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=1200)
+    assert proc.returncode == 0, proc.stderr
+    runs = _rows(out / "morris_runs.csv")
+    data = json.loads((out / "morris.json").read_text())
+    names = list(data["bounds"])
+    assert names == ["CLa", "CLa_grad", "CL0", "CL0_grad", "CMa", "CMa_grad", "CD0", "CD0_grad", "sweep"]
+    assert len(runs) == 2 * (9 + 1)
+    lo = np.array([data["bounds"][n][0] for n in names])
+    width = np.array([data["bounds"][n][1] for n in names]) - lo
+    effects = {(r["output"], r["parameter"]): r for r in _rows(out / "morris.csv")}
+    for output in ("d_omega_stab_pct", "V_F_m_s"):
+        ee = {n: [] for n in names}
+        for t in range(2):
+            path = runs[10 * t: 10 * (t + 1)]
+            for a, b in zip(path, path[1:]):
+                x0 = (np.array([float(a[n]) for n in names]) - lo) / width
+                x1 = (np.array([float(b[n]) for n in names]) - lo) / width
+                moved = np.flatnonzero(np.abs(x1 - x0) > 1e-9)
+                assert len(moved) == 1  # one parameter per step
+                k = moved[0]
+                ee[names[k]].append((float(b[output]) - float(a[output])) / (x1[k] - x0[k]))
+        for n in names:
+            e = np.array(ee[n])
+            row = effects[(output, n)]
+            assert float(row["mu_star"]) == pytest.approx(np.mean(np.abs(e)), rel=1e-9, abs=1e-12)
+            assert float(row["mu"]) == pytest.approx(np.mean(e), rel=1e-9, abs=1e-12)
+            assert float(row["sigma"]) == pytest.approx(np.std(e, ddof=1), rel=1e-6, abs=1e-12)
+    one = {r["variant"]: r for r in _rows(quick_study_dir[0] / "sensitivity.csv") if r["blades"] == "rigid"}
+    oat = {("d_omega_stab_pct", "sweep"): 100 * float(one["sweep_plus"]["d_omega_stab"]),
+           ("V_F_m_s", "sweep"): float(one["sweep_plus"]["dV_F_m_s"]),
+           ("d_omega_stab_pct", "CMa"): 100 * (float(one["CMa_const_plus"]["d_omega_stab"])
+                                               - float(one["CMa_const_minus"]["d_omega_stab"])),
+           ("V_F_m_s", "CMa"): float(one["CMa_const_plus"]["dV_F_m_s"]) - float(one["CMa_const_minus"]["dV_F_m_s"])}
+    for key, change in oat.items():
+        mu = float(effects[key]["mu"])
+        assert mu * change > 0 and 1 / 1.5 < mu / change < 1.5, (key, mu, change)
+    report = (out / "report.md").read_text()
+    assert "## Δω_stab [%]" in report and "## V_F [m/s]" in report and "](morris.png)" in report
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--study", "morris", "--parameters", "CLa,Cla_grad"], "'Cla_grad' is not a blade parameter of Table 1 (did you "
+                                                             "mean 'CLa_grad'?)"),
+    (["--study", "interactions", "--pairs", "CLa:twist"], "'twist' is not a blade parameter of Table 1"),
+    (["--study", "interactions", "--pairs", "CLa:sweep", "--range", "CLa=6.5,6.5"], "has no width"),
+    (["--study", "morris", "--range", "sweep=0.1,0"], "has no width"),
+    (["--study", "morris", "--range", "GJ=0,1.1"], "must stay above 0"),
+    (["--study", "morris", "--blades", "rigid", "--trajectories", "300"], "more than the 2000"),
+    (["--study", "morris", "--trajectories", "1"], "--trajectories must lie in 2 … 10000"),
+    (["--study", "morris", "--levels", "3"], "even number of levels"),
+    (["--study", "morris", "--blades", "rigid", "--parameters", "GJ"], "GJ is a stiffness of elastic blades"),
+    (["--study", "interactions", "--pairs", "CLa:CLa"], "two different parameters"),
+    (["--study", "interactions", "--pairs", "CLa"], "is not a pair NAME:NAME"),
+    (["--study", "morris", "--range", "sweep"], "is not NAME=LOW,HIGH"),
+    (["--study", "morris", "--parameters", "CLa", "--range", "sweep=0,0.1"], "not one of the screened parameters"),
+    (["--study", "paper", "--pairs", "CLa:sweep"], "--pairs belongs to the interactions study"),
+    (["--study", "quick", "--trajectories", "4"], "--trajectories belongs to the morris study"),
+])
+def test_bad_screening_input_is_one_line(argv, message, tmp_path, capsys):
+    """A name not in Table 1, a range without width, more runs than the limits: one line, exit 2,
+    nothing written."""
+    status = main(["sensitivity", *argv, "-o", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert status == 2 and message in err, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_too_large_a_map_is_refused(g5, variants):
+    """Five pairs of ten levels (and a nominal between them): more grid points than the limit."""
+    from tmflutter.study.interactions import MAX_GRID_POINTS, interactions_study
+    inputs = SimpleNamespace(propeller=g5[0], variants=variants)  # all a map reads of the study's inputs
+    pairs = [("CLa", "sweep"), ("CL0", "CMa"), ("CLa_grad", "CD0"), ("CL0_grad", "CMa_grad"), ("CD0_grad", "CLa")]
+    with pytest.raises(InputError, match=f"more than the {MAX_GRID_POINTS}"):
+        interactions_study(inputs, pairs, n_levels=10, blades="rigid")
+
+
+# ---- the surface and its Sobol indices, against closed forms ---------------------------------
+
+
+def test_the_surface_fits_a_quadratic_exactly():
+    """y = 1 + 2a − 3b + 4ab + 0.5a² + c on the unit cube (in range units): coefficients, R² = 1."""
+    bounds = {"a": (0.0, 2.0), "b": (-1.0, 1.0), "c": (10.0, 11.0)}
+    X = morris_design(bounds, trajectories=12, seed=3)
+    a, b, c = (X[:, 0] - 0.0) / 2.0, (X[:, 1] + 1.0) / 2.0, X[:, 2] - 10.0
+    y = 1 + 2 * a - 3 * b + 4 * a * b + 0.5 * a**2 + c
+    s = fit_surrogate(bounds, X, y, curved=("a", "b"))
+    assert s.curved == ("a", "b")
+    # terms: 1, a, b, c, a², b², ab
+    assert s.coefficients == pytest.approx([1, 2, -3, 1, 0.5, 0, 4], abs=1e-9)
+    assert s.r2 == pytest.approx(1.0, abs=1e-12) and s.loo_r2 == pytest.approx(1.0, abs=1e-9)
+
+
+def test_sobol_indices_of_a_known_surface():
+    """f = a + 2b + 3ab, a, b uniform on [0, 1]: with u = x − ½, f = const + 2.5 u_a + 3.5 u_b + 3 u_a u_b,
+    so V = (2.5² + 3.5²)/12 + 3²/144; S1 = 75/231, 147/231; ST = 84/231, 156/231 (SALib's estimates
+    with 2¹³ base samples are good to about 0.01)."""
+    bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0)}
+    X = morris_design(bounds, trajectories=10, seed=0)
+    y = X[:, 0] + 2 * X[:, 1] + 3 * X[:, 0] * X[:, 1]
+    ind = sobol_indices(fit_surrogate(bounds, X, y, curved=("a", "b")))
+    assert ind.S1 == pytest.approx([75 / 231, 147 / 231], abs=0.02)
+    assert ind.ST == pytest.approx([84 / 231, 156 / 231], abs=0.02)
+
+
+def test_the_screening_table_flags_interactions_and_splits_them():
+    """A made-up study whose Δω_stab is 3 x_a + 2 x_b x_c [%] and V_F 150 + 5 x_a [m/s] (x on the unit
+    cube of the ranges): b and c are flagged for Δω_stab only; with u = x − ½, 2 x_b x_c = u_b + u_c +
+    2 u_b u_c + ½, so V = 9/12 + 1/12 + 1/12 + 4/144, S1 = (9/12, 1/12, 1/12)/V and ST − S1 of b and c
+    is their shared 4/144 / V, a's zero; V_F's effects are exactly 5, 0, 0 per range."""
+    bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
+    X = morris_design(bounds, trajectories=20, seed=2)
+    names = [f"morris-{i:04d}" for i in range(len(X))]
+    plan = MorrisPlan("rigid", tuple((n, *b) for n, b in bounds.items()), 20, 4, 2, tuple(map(tuple, X)), tuple(names))
+    rows = {n: SimpleNamespace(d_omega_stab=(3 * x[0] + 2 * x[1] * x[2]) / 100,
+                               result=SimpleNamespace(V_F_m_s=150 + 5 * x[0])) for n, x in zip(names, X)}
+
+    class Table:
+        study = SimpleNamespace(plan=plan, name="morris", aero_model="unsteady")
+        failures, statistics = {}, {}
+
+        def row(self, name, blades):
+            return rows[name]
+    t = ScreeningTable.from_sensitivity(Table())
+    assert set(t.flagged["d_omega_stab_pct"]) == {"b", "c"} and t.flagged["V_F_m_s"] == ()
+    assert "V_F_m_s" not in t.sobol
+    # 2 x_b x_c = 2 (u_b + ½)(u_c + ½): linear parts 1·u_b, 1·u_c, product 2 u_b u_c
+    V = 9 / 12 + 1 / 12 + 1 / 12 + 4 / 144
+    ind = t.sobol["d_omega_stab_pct"]
+    assert ind.S1 == pytest.approx([9 / 12 / V, 1 / 12 / V, 1 / 12 / V], abs=0.02)
+    assert ind.ST - ind.S1 == pytest.approx([0.0, 4 / 144 / V, 4 / 144 / V], abs=0.02)
+    assert t.effects["V_F_m_s"].mu_star == pytest.approx([5.0, 0.0, 0.0], abs=1e-9)
