@@ -472,14 +472,15 @@ def plot_interaction_maps(table):
     for row, pair in enumerate(pairs):
         a, b = pair
         va, vb = table.plan.levels_of(a), table.plan.levels_of(b)
-        for col, (quantity, scale, label) in enumerate((("d_omega_stab", 100.0, "Δω_stab [%]"),
-                                                        ("dV_F_m_s", 1.0, "ΔV_F [m/s]"))):
+        # red is less stable in both: a higher ω_stab, a lower V_F
+        for col, (quantity, scale, label, cmap) in enumerate((("d_omega_stab", 100.0, "Δω_stab [%]", "coolwarm"),
+                                                              ("dV_F_m_s", 1.0, "ΔV_F [m/s]", "coolwarm_r"))):
             ax = axes[row, col]
             total = scale * table.grid(pair, quantity)
             inter = scale * table.grid(pair, quantity, "interaction")
             finite = total[np.isfinite(total)]
             lim = max(float(np.max(np.abs(finite))) if finite.size else 1.0, 1e-12)
-            im = ax.imshow(np.ma.masked_invalid(total).T, origin="lower", cmap="coolwarm", vmin=-lim, vmax=lim,
+            im = ax.imshow(np.ma.masked_invalid(total).T, origin="lower", cmap=cmap, vmin=-lim, vmax=lim,
                            aspect="auto")
             for i in range(len(va)):
                 for j in range(len(vb)):
@@ -489,7 +490,7 @@ def plot_interaction_maps(table):
             ax.set_yticks(range(len(vb)), [f"{v:.4g}" for v in vb])
             ax.set_xlabel(a)
             ax.set_ylabel(b)
-            ax.set_title(f"{label}, {a} × {b} (I in brackets)", fontsize=9)
+            ax.set_title(f"{label}, {a} × {b} (I in brackets; red: less stable)", fontsize=9)
             fig.colorbar(im, ax=ax, shrink=0.8)
     return fig
 
