@@ -609,7 +609,7 @@ def cmd_sensitivity(args) -> int:
         raise InputError("--jobs sets local processes; with --scheduler the cluster's workers run the tasks")
     screening = {"pairs": args.pairs, "parameters": args.parameters, "ranges": args.ranges, "levels": args.levels,
                  "trajectories": args.trajectories, "quick": args.quick or None,
-                 "seed": args.seed if args.seed != 0 else None}
+                 "seed": args.seed}
     owners = {"pairs": ("interactions",), "parameters": ("morris",), "trajectories": ("morris",), "seed": ("morris",)}
     for name, value in screening.items():
         allowed = owners.get(name, ("interactions", "morris"))
@@ -716,8 +716,8 @@ def _screening_study(args, inputs):
         from .study.interactions import interactions_study
         return interactions_study(inputs, args.pairs, args.levels or 3, blades, args.aero, args.quick, ranges)
     from .study.screening import morris_study
-    return morris_study(inputs, args.parameters, args.trajectories, args.levels or 4, args.seed, blades, args.aero,
-                        args.quick, ranges)
+    return morris_study(inputs, args.parameters, args.trajectories, args.levels or 4, args.seed or 0, blades,
+                        args.aero, args.quick, ranges)
 
 
 def _interaction_outputs(args, table, out, context) -> int:
@@ -1159,7 +1159,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "one); morris: grid levels (even, default 4)")
     p.add_argument("--trajectories", type=_count(2, 10000, "--trajectories"), metavar="R",
                    help="morris: one-at-a-time paths, r (k + 1) runs (default 4; --quick 2)")
-    p.add_argument("--seed", type=_count(0, 2**31 - 1, "--seed"), default=0, help="morris: the design's seed (default 0)")
+    p.add_argument("--seed", type=_count(0, 2**31 - 1, "--seed"), help="morris: the design's seed (default 0)")
     p.add_argument("--quick", action="store_true",
                    help="interactions and morris: the quick study's coarse identification of rigid blades and (morris) "
                    "two trajectories")

@@ -69,14 +69,14 @@ def _rows(path):
 
 def test_the_map_runs_from_the_readme_command(quick_study_dir, tmp_path):
     """CMa × sweep on rigid blades, quick settings: the map's one-parameter points are the quick
-    study's CMa_const_± and sweep_plus (the same blades under other names: the same ω_stab and V_F),
-    its nominal comes from the cache, and I = Δ − (the two one-parameter Δs) on every cell."""
+    study's CMa_const_± and sweep_plus — taken from its cache with its nominal (20 identifications)
+    and equal to its CSV's rows — and I = Δ − (the two one-parameter Δs) on every cell."""
     out = _with_the_quick_studys_cache(quick_study_dir, tmp_path)
     proc = subprocess.run(CLI + ["--study", "interactions", "--blades", "rigid", "--pairs", "CMa:sweep", "--levels", "2",
                                  "--quick", "--jobs", "2", "--quiet", "-o", str(out)],
                           capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert proc.returncode == 0, proc.stderr
-    assert "5 reused" in proc.stderr  # the nominal's five operating points
+    assert "20 reused" in proc.stderr  # four configurations' five operating points
     for name in ("interactions.csv", "interactions.json", "interactions.png", "report.md"):
         assert (out / name).stat().st_size > 0
     cells = {(float(r["a_value"]), float(r["b_value"])): r for r in _rows(out / "interactions.csv")}
@@ -164,6 +164,11 @@ def test_the_morris_screening_runs_from_the_readme_command(quick_study_dir, tmp_
     (["--study", "morris", "--parameters", "CLa", "--range", "sweep=0,0.1"], "not one of the screened parameters"),
     (["--study", "paper", "--pairs", "CLa:sweep"], "--pairs belongs to the interactions study"),
     (["--study", "quick", "--trajectories", "4"], "--trajectories belongs to the morris study"),
+    (["--study", "interactions", "--seed", "0"], "--seed belongs to the morris study"),
+    (["--study", "interactions", "--blades", "rigid", "--pairs", "CLa:sweep", "--range", "GJ=0.8,1.2"],
+     "GJ is a stiffness of elastic blades"),
+    (["--study", "interactions", "--pairs", "CLa:sweep,sweep:CLa"], "mapped twice"),
+    (["--study", "morris", "--range", "sweep=-5,5"], "the blade with"),
 ])
 def test_bad_screening_input_is_one_line(argv, message, tmp_path, capsys):
     """A name not in Table 1, a range without width, more runs than the limits: one line, exit 2,
@@ -188,16 +193,48 @@ def test_too_large_a_map_is_refused(g5, variants):
 
 
 def test_the_surface_fits_a_quadratic_exactly():
-    """y = 1 + 2a − 3b + 4ab + 0.5a² + c on the unit cube (in range units): coefficients, R² = 1."""
+    """y = 1 + 2a − 3b + 4ab + 0.5a² + c (a, b, c on the unit cube of their ranges), a and b flagged:
+    the surface is y everywhere, R² = 1; on a two-level grid the squares are the linear terms and
+    are left out, the product kept."""
     bounds = {"a": (0.0, 2.0), "b": (-1.0, 1.0), "c": (10.0, 11.0)}
+
+    def f(u):
+        a, b, c = u.T
+        return 1 + 2 * a - 3 * b + 4 * a * b + 0.5 * a**2 + c
     X = morris_design(bounds, trajectories=12, seed=3)
-    a, b, c = (X[:, 0] - 0.0) / 2.0, (X[:, 1] + 1.0) / 2.0, X[:, 2] - 10.0
-    y = 1 + 2 * a - 3 * b + 4 * a * b + 0.5 * a**2 + c
-    s = fit_surrogate(bounds, X, y, curved=("a", "b"))
-    assert s.curved == ("a", "b")
-    # terms: 1, a, b, c, a², b², ab
-    assert s.coefficients == pytest.approx([1, 2, -3, 1, 0.5, 0, 4], abs=1e-9)
-    assert s.r2 == pytest.approx(1.0, abs=1e-12) and s.loo_r2 == pytest.approx(1.0, abs=1e-9)
+    unit = (X - [0.0, -1.0, 10.0]) / [2.0, 2.0, 1.0]
+    s = fit_surrogate(bounds, X, f(unit), flagged=("a", "b"))
+    assert s.flagged == ("a", "b") and (0, 1) in s.terms and (0, 0) in s.terms
+    probe = np.random.default_rng(0).random((50, 3))
+    assert s(probe) == pytest.approx(f(probe), abs=1e-9)
+    assert s.r2 == pytest.approx(1.0, abs=1e-12)
+    X2 = morris_design(bounds, trajectories=12, levels=2, seed=3)
+    unit2 = (X2 - [0.0, -1.0, 10.0]) / [2.0, 2.0, 1.0]
+    s2 = fit_surrogate(bounds, X2, unit2[:, 0] * unit2[:, 1], flagged=("a", "b"))
+    assert (0, 1) in s2.terms and (0, 0) not in s2.terms and s2.r2 == pytest.approx(1.0, abs=1e-12)
+
+
+def test_the_leave_one_out_r2_is_refitting_without_each_point():
+    """On noisy data the leverage form of PRESS equals refitting the surface n times, each time
+    without one distinct point (a point met by two trajectories counted once)."""
+    bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
+    X = morris_design(bounds, trajectories=10, seed=4)
+    rng = np.random.default_rng(1)
+    y = X[:, 0] + X[:, 1] * X[:, 2] + 0.05 * rng.standard_normal(len(X))
+    _, first = np.unique(X, axis=0, return_index=True)
+    y = y[first][np.unique(X, axis=0, return_inverse=True)[1].ravel()]  # one output per distinct point
+    s = fit_surrogate(bounds, X, y, flagged=("b", "c"))
+    x, yu = X[np.sort(first)], y[np.sort(first)]
+    assert len(x) < len(X)  # the design has crossings: the check covers them
+
+    def columns(u):
+        return np.column_stack([np.prod(u[:, list(t)], axis=1) if t else np.ones(len(u)) for t in s.terms])
+    press = 0.0
+    for i in range(len(x)):
+        keep = np.arange(len(x)) != i
+        coef, *_ = np.linalg.lstsq(columns(x[keep]), yu[keep], rcond=None)
+        press += float((yu[i] - columns(x[i:i + 1]) @ coef)[0] ** 2)
+    assert s.loo_r2 == pytest.approx(1.0 - press / np.sum((yu - yu.mean()) ** 2), rel=1e-9)
 
 
 def test_sobol_indices_of_a_known_surface():
@@ -207,7 +244,7 @@ def test_sobol_indices_of_a_known_surface():
     bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0)}
     X = morris_design(bounds, trajectories=10, seed=0)
     y = X[:, 0] + 2 * X[:, 1] + 3 * X[:, 0] * X[:, 1]
-    ind = sobol_indices(fit_surrogate(bounds, X, y, curved=("a", "b")))
+    ind = sobol_indices(fit_surrogate(bounds, X, y, flagged=("a", "b")))
     assert ind.S1 == pytest.approx([75 / 231, 147 / 231], abs=0.02)
     assert ind.ST == pytest.approx([84 / 231, 156 / 231], abs=0.02)
 
@@ -239,3 +276,45 @@ def test_the_screening_table_flags_interactions_and_splits_them():
     assert ind.S1 == pytest.approx([9 / 12 / V, 1 / 12 / V, 1 / 12 / V], abs=0.02)
     assert ind.ST - ind.S1 == pytest.approx([0.0, 4 / 144 / V, 4 / 144 / V], abs=0.02)
     assert t.effects["V_F_m_s"].mu_star == pytest.approx([5.0, 0.0, 0.0], abs=1e-9)
+
+
+def test_the_studies_name_their_points_once(g5, variants):
+    """A Morris design whose trajectories cross is one configuration per distinct point; a map's
+    one-parameter points are the variants file's variants of that change (CLa_const_plus), its
+    nominal the nominal, and its new points combinations named after their changes."""
+    from tmflutter.study.interactions import interactions_study
+    from tmflutter.study.screening import morris_study
+    inputs = SimpleNamespace(propeller=g5[0], variants=variants)
+    study = morris_study(inputs, ["CLa", "CMa"], trajectories=10, blades="rigid")
+    distinct = {tuple(r) for r in study.plan.design}
+    assert len(distinct) < len(study.plan.design)  # the design crosses itself
+    assert len(set(study.plan.run_names)) == len(distinct)
+    assert len(study.configurations) == len(set(study.plan.run_names) | {"nominal"})
+    maps = interactions_study(inputs, [("CLa", "sweep")], n_levels=2, blades="rigid")
+    names = {c.variant for c in maps.configurations}
+    assert names == {"nominal", "CLa_const_plus", "CLa_const_minus", "sweep_plus", "CLa5.9305-sweep0.1",
+                     "CLa7.2483-sweep0.1"}
+    assert {v.name for v in maps.variants} == {"CLa5.9305-sweep0.1", "CLa7.2483-sweep0.1"}
+
+
+def test_what_the_studies_cannot_vary_is_refused(g5, variants):
+    """A variants file without a change of a parameter (its range must be given), a combination
+    named like one of the file's variants but different, a blade swept as geometry (Table 1's sweep
+    is the aerodynamic one)."""
+    from tmflutter.study.definition import StudyInputs
+    from tmflutter.study.interactions import interactions_study
+    from tmflutter.study.run import prepare
+    prop = g5[0]
+    bare = SimpleNamespace(propeller=prop, variants={"nominal": variants["nominal"]})
+    with pytest.raises(InputError, match="has no change of CMa: give its range"):
+        interactions_study(bare, [("CMa", "sweep")], blades="rigid", ranges={"sweep": (0.0, 0.1)})
+    assert interactions_study(bare, [("CMa", "sweep")], blades="rigid",
+                              ranges={"sweep": (0.0, 0.1), "CMa": (-0.1, 0.1)}).plan.levels_of("CMa") == (-0.1, 0.0, 0.1)
+    study = interactions_study(SimpleNamespace(propeller=prop, variants=variants), [("CLa", "sweep")], n_levels=2,
+                               blades="rigid")
+    clash = dict(variants, **{"CLa7.2483-sweep0.1": variants["CMa_const_plus"]})
+    with pytest.raises(InputError, match="already defines CLa7.2483-sweep0.1"):
+        prepare(study, replace(StudyInputs.from_files(), variants=clash))
+    swept = replace(prop, blade=replace(prop.blade, sweep_m=0.05, sweep_kind="geometric"))
+    with pytest.raises(InputError, match="swept as geometry"):
+        interactions_study(SimpleNamespace(propeller=swept, variants=variants), [("CLa", "sweep")], blades="rigid")

@@ -149,7 +149,10 @@ def nominal_value(prop: Propeller, name: str) -> float:
     if kind == "gradient":
         return float(getattr(prop.airfoil, f"{parameter}_gradient"))
     if kind == "sweep":
-        return float(prop.blade.sweep_m) if prop.blade.sweep_kind == "aerodynamic" else 0.0
+        if prop.blade.sweep_kind != "aerodynamic" and prop.blade.sweep_m != 0.0:
+            raise InputError(f"propeller {prop.name}'s blade is swept as geometry; Table 1's sweep moves the "
+                             "aerodynamic points only: leave sweep out of the parameters")
+        return float(prop.blade.sweep_m)
     return 1.0
 
 

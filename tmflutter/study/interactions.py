@@ -5,16 +5,17 @@ levels of the grid)."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..conventions import BLADE_MODELS, finite_or_none
+from ..conventions import BLADE_MODELS, NAME_PATTERN, finite_or_none
 from ..errors import InputError
-from ..inputs.variants import (TABLE1_PARAMETERS, CombinedVariant, check_table1_name, nominal_value, parameter_range,
-                               parameter_variant)
+from ..inputs.variants import (TABLE1_PARAMETERS, CombinedVariant, Variant, check_table1_name, nominal_value,
+                               parameter_range, parameter_variant)
 from ..io.files import save_figure, write_json, write_text
 from .definition import AIRSPEED_FACTORS, QUICK_SETTINGS, Configuration, Study, StudyInputs
 from .flap import rows_csv, run_tally
@@ -30,16 +31,37 @@ MAX_GRID_POINTS = 400
 SCREENING_AIRSPEED_FACTORS = AIRSPEED_FACTORS + (1.5,)
 
 
-def combination(values: dict, nominal: dict, blades: str, name: str | None = None) -> CombinedVariant | None:
-    """The variant that sets the Table-1 parameters to ``values`` (name → value); None where every
-    value is the nominal's (the nominal configuration itself).  Named after the changed values
-    (``CLa7.2483-sweep0.1``) unless ``name`` is given."""
-    changed = {n: v for n, v in values.items() if not math.isclose(v, nominal[n], rel_tol=1e-12, abs_tol=1e-15)}
-    if not changed and name is None:
-        return None
-    parts = tuple(parameter_variant(n, v) for n, v in values.items()) if name else \
-        tuple(parameter_variant(n, v) for n, v in changed.items())
-    return CombinedVariant(name or "-".join(f"{n}{v:.6g}" for n, v in changed.items()), parts)
+def _number(v: float) -> str:
+    return f"{v:.12g}".replace("+", "")  # (an exponent's sign is no name character)
+
+
+def combination(values: dict, nominal: dict, inputs: StudyInputs, blades: str) -> tuple[str, CombinedVariant | None]:
+    """The configuration that sets the Table-1 parameters to ``values`` (name → value): its variant
+    name and the variant to add to the study (None: the nominal, or the variants file's own variant
+    of a single change, e.g. ``CLa_const_plus`` — the same blade under the same name, so the same
+    cache entry as the paper study's).  A new combination is named after its changes in Table-1
+    order (``CLa7.2483-sweep0.1``), or by a digest of them where that is longer than a name may be;
+    it is applied to the propeller here, so that a value the blade cannot take is refused now."""
+    changed = {n: float(values[n]) for n in TABLE1_PARAMETERS
+               if n in values and not math.isclose(values[n], nominal[n], rel_tol=1e-12, abs_tol=1e-15)}
+    if not changed:
+        return "nominal", None
+    if len(changed) == 1:
+        (n, v), = changed.items()
+        for known in inputs.variants.values():
+            if isinstance(known, Variant) and (known.parameter, known.kind) == TABLE1_PARAMETERS[n] and \
+                    blades in known.blades and math.isclose(known.value, v, rel_tol=1e-12, abs_tol=1e-15):
+                return known.name, None
+    name = "-".join(f"{n}{_number(v)}" for n, v in changed.items())
+    if not NAME_PATTERN.fullmatch(name):
+        name = "combo-" + hashlib.sha256(repr(sorted(changed.items())).encode()).hexdigest()[:12]
+    variant = CombinedVariant(name, tuple(parameter_variant(n, v) for n, v in changed.items()))
+    try:
+        variant.apply(inputs.propeller, blades)
+    except InputError as exc:
+        shown = ", ".join(f"{n} = {v:g}" for n, v in changed.items())
+        raise InputError(f"the blade with {shown} is refused: {str(exc).removeprefix(f'variant {name}: ')}") from None
+    return name, variant
 
 
 def check_ranges(ranges: dict | None, blades: str) -> dict:
@@ -74,6 +96,8 @@ class InteractionPlan:
     levels : tuple of (str, tuple of float)
         Each parameter's grid values, its nominal among them, ascending.
     nominal : tuple of (str, float)
+    names : tuple of ((a, value, b, value), str)
+        The variant name of each grid point.
     """
 
     blades: str
@@ -84,10 +108,11 @@ class InteractionPlan:
     def levels_of(self, name: str) -> tuple:
         return dict(self.levels)[name]
 
+    names: tuple = ()
+
     def point(self, a: str, va: float, b: str, vb: float) -> Configuration:
-        nominal = dict(self.nominal)
-        v = combination({a: va, b: vb}, nominal, self.blades)
-        return Configuration("nominal" if v is None else v.name, self.blades)
+        """The configuration of one grid point of the map of (a, b)."""
+        return Configuration(dict(self.names)[(a, va, b, vb)], self.blades)
 
 
 def interactions_study(inputs: StudyInputs, pairs=None, n_levels: int = 3, blades: str = "elastic",
@@ -97,6 +122,8 @@ def interactions_study(inputs: StudyInputs, pairs=None, n_levels: int = 3, blade
     if blades not in BLADE_MODELS:
         raise InputError(f"unknown blade model {blades!r}; use {' or '.join(BLADE_MODELS)}")
     pairs = tuple(tuple(p) for p in (pairs or DEFAULT_PAIRS[blades]))
+    if len({frozenset(p) for p in pairs}) != len(pairs):
+        raise InputError("a pair of parameters is mapped twice (A:B and B:A are one map)")
     for a, b in pairs:
         check_table1_name(a, blades)
         check_table1_name(b, blades)
@@ -105,34 +132,35 @@ def interactions_study(inputs: StudyInputs, pairs=None, n_levels: int = 3, blade
     if not (isinstance(n_levels, int) and 2 <= n_levels <= MAX_LEVELS):
         raise InputError(f"a map takes 2 to {MAX_LEVELS} levels per parameter, got {n_levels!r}")
     ranges = check_ranges(ranges, blades)
-    names = list(dict.fromkeys(n for p in pairs for n in p))
-    unused = sorted(set(ranges) - set(names))
+    params = list(dict.fromkeys(n for p in pairs for n in p))
+    unused = sorted(set(ranges) - set(params))
     if unused:
-        raise InputError(f"--range {unused[0]} is not a parameter of the maps ({', '.join(names)})")
-    bounds = bounds_of(names, inputs, ranges)
-    nominal = {n: nominal_value(inputs.propeller, n) for n in names}
+        raise InputError(f"--range {unused[0]} is not a parameter of the maps ({', '.join(params)})")
+    bounds = bounds_of(params, inputs, ranges)
+    nominal = {n: nominal_value(inputs.propeller, n) for n in params}
     levels = {}
-    for n in names:
+    for n in params:
         lo, hi = bounds[n]
-        values = list(np.linspace(lo, hi, n_levels))
-        if not any(math.isclose(v, nominal[n], rel_tol=1e-12, abs_tol=1e-15) for v in values):
-            values.append(nominal[n])
-        levels[n] = tuple(sorted(float(v) for v in values))
+        # the nominal exactly (a level within rounding of it becomes it): the lines through it
+        values = [v for v in map(float, np.linspace(lo, hi, n_levels))
+                  if not math.isclose(v, nominal[n], rel_tol=1e-12, abs_tol=1e-15)]
+        levels[n] = tuple(sorted(values + [nominal[n]]))
     points = sum(len(levels[a]) * len(levels[b]) for a, b in pairs)
     if points > MAX_GRID_POINTS:
         raise InputError(f"the maps have {points} grid points, more than the {MAX_GRID_POINTS} an interaction study "
                          "may take: fewer levels or pairs")
-    plan = InteractionPlan(blades, pairs, tuple(levels.items()), tuple(nominal.items()))
-    variants, configs = {}, [Configuration("nominal", blades)]
+    variants, names = {}, {}
     for a, b in pairs:
         for va in levels[a]:
             for vb in levels[b]:
-                v = combination({a: va, b: vb}, nominal, blades)
-                if v is not None and v.name not in variants:
-                    variants[v.name] = v
-                    configs.append(Configuration(v.name, blades))
+                name, v = combination({a: va, b: vb}, nominal, inputs, blades)
+                names[(a, va, b, vb)] = name
+                if v is not None:
+                    variants[name] = v
+    plan = InteractionPlan(blades, pairs, tuple(levels.items()), tuple(nominal.items()), tuple(names.items()))
+    configs = tuple(Configuration(n, blades) for n in dict.fromkeys(["nominal", *names.values()]))
     overrides = {b: dict(v) for b, v in QUICK_SETTINGS.items()} if quick else {}
-    return Study("interactions", tuple(configs), aero_model, airspeed_factors=AIRSPEED_FACTORS if quick else SCREENING_AIRSPEED_FACTORS,
+    return Study("interactions", configs, aero_model, airspeed_factors=AIRSPEED_FACTORS if quick else SCREENING_AIRSPEED_FACTORS,
                  settings_overrides=overrides, kind="interactions", variants=tuple(variants.values()), plan=plan)
 
 

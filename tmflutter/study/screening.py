@@ -91,48 +91,57 @@ SOBOL_SAMPLES = 2**13
 @dataclass(frozen=True)
 class Surrogate:
     """A quadratic response surface on the unit cube of the parameters' ranges: a constant, every
-    parameter linearly, and squares and pairwise products of the ``curved`` ones.
+    parameter linearly, and the products and squares of the ``flagged`` ones that the design can
+    tell apart (``terms``: index tuples, () the constant, (i,) linear, (i, j) a product or square).
 
-    ``loo_r2`` is the leave-one-out coefficient of determination (1 − PRESS / Σ(y − ȳ)²)."""
+    ``loo_r2`` is the leave-one-out coefficient of determination (1 − PRESS / Σ(y − ȳ)²) over the
+    design's distinct points."""
 
     names: tuple
-    curved: tuple
+    flagged: tuple
+    terms: tuple
     coefficients: np.ndarray
     r2: float
     loo_r2: float
 
-    def terms(self, x: np.ndarray) -> np.ndarray:
-        return _terms(np.atleast_2d(x), len(self.names), [self.names.index(c) for c in self.curved])
-
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """The surface at unit-cube points (n, k)."""
-        return self.terms(x) @ self.coefficients
+        return _columns(np.atleast_2d(x), self.terms) @ self.coefficients
+
+    @property
+    def n_extra(self) -> int:
+        """Products and squares kept."""
+        return sum(1 for t in self.terms if len(t) == 2)
 
 
-def _terms(x: np.ndarray, k: int, curved: list) -> np.ndarray:
-    cols = [np.ones(len(x))] + [x[:, i] for i in range(k)] + [x[:, i] ** 2 for i in curved]
-    cols += [x[:, i] * x[:, j] for i, j in combinations(curved, 2)]
-    return np.column_stack(cols)
+def _columns(x: np.ndarray, terms) -> np.ndarray:
+    return np.column_stack([np.prod(x[:, list(t)], axis=1) if t else np.ones(len(x)) for t in terms])
 
 
-def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, curved) -> Surrogate:
-    """Least squares of the quadratic surface to the runs; ``curved`` (the parameters whose σ/μ* is
-    large, most suspect first) loses its last members until the terms are fewer than the runs and
-    independent on the design."""
+def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, flagged) -> Surrogate:
+    """Least squares of the quadratic surface to the design's distinct points (trajectories that
+    cross meet a point twice, with the same output).  Beyond the linear terms, in this order while
+    each stays independent on the design and the terms stay fewer than the points: the products
+    among ``flagged`` (most suspect first), the products of a flagged parameter with the others,
+    the squares of the flagged (on a two-level grid a square is its linear term and is left out)."""
     names = tuple(bounds)
     lo = np.array([b[0] for b in bounds.values()])
     width = np.array([b[1] - b[0] for b in bounds.values()])
-    x = (np.asarray(design, dtype=float) - lo) / width
-    y = np.asarray(outputs, dtype=float)
-    curved = [c for c in curved if c in names]
-    while True:
-        idx = [names.index(c) for c in curved]
-        A = _terms(x, len(names), idx)
-        if A.shape[1] < len(y) - 1 and np.linalg.matrix_rank(A) == A.shape[1]:
+    x, first = np.unique((np.asarray(design, dtype=float) - lo) / width, axis=0, return_index=True)
+    y = np.asarray(outputs, dtype=float)[first]
+    idx = [names.index(f) for f in flagged if f in names]
+    others = [i for i in range(len(names)) if i not in idx]
+    terms = [()] + [(i,) for i in range(len(names))]
+    if len(terms) >= len(y) or np.linalg.matrix_rank(_columns(x, terms)) < len(terms):
+        raise InputError(f"{len(y)} distinct runs cannot fit a linear surface in {len(names)} parameters")
+    extra = list(combinations(idx, 2)) + [(i, j) for i in idx for j in others] + [(i, i) for i in idx]
+    for t in extra:
+        if len(terms) + 1 >= len(y) - 1:
             break
-        if not curved:
-            raise InputError(f"{len(y)} runs cannot fit a linear surface in {len(names)} parameters")
-        curved = curved[:-1]
+        trial = terms + [tuple(sorted(t))]
+        if np.linalg.matrix_rank(_columns(x, trial)) == len(trial):
+            terms = trial
+    A = _columns(x, terms)
     coef, *_ = np.linalg.lstsq(A, y, rcond=None)
     residual = y - A @ coef
     ss = float(np.sum((y - y.mean()) ** 2))
@@ -140,7 +149,7 @@ def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, curved)
     press = float(np.sum((residual / (1.0 - np.minimum(hat, 1.0 - 1e-12))) ** 2))
     r2 = 1.0 - float(np.sum(residual**2)) / ss if ss > 0.0 else 1.0
     loo = 1.0 - press / ss if ss > 0.0 else 1.0
-    return Surrogate(names, tuple(curved), coef, r2, loo)
+    return Surrogate(names, tuple(names[i] for i in idx), tuple(terms), coef, r2, loo)
 
 
 @dataclass(frozen=True)
@@ -201,24 +210,33 @@ def morris_study(inputs: StudyInputs, parameters=None, trajectories: int | None 
         raise InputError(f"--range {unused[0]} is not one of the screened parameters ({', '.join(parameters)})")
     if not (isinstance(levels, int) and 2 <= levels <= 10 and levels % 2 == 0):
         raise InputError(f"a Morris grid takes an even number of levels from 2 to 10, got {levels!r}")
-    trajectories = trajectories or (QUICK_TRAJECTORIES if quick else DEFAULT_TRAJECTORIES)
+    if trajectories is None:
+        trajectories = QUICK_TRAJECTORIES if quick else DEFAULT_TRAJECTORIES
     bounds = bounds_of(parameters, inputs, ranges)
     design = morris_design(bounds, trajectories, levels, seed)
     nominal = {n: nominal_value(inputs.propeller, n) for n in parameters}
-    variants, names, by_values = [], [], {}
-    for i, row in enumerate(design):
-        key = tuple(float(v) for v in row)
-        if key not in by_values:  # trajectories may cross: one configuration per point
-            v = combination(dict(zip(parameters, key)), nominal, blades, name=f"morris-{i:04d}")
-            variants.append(v)
-            by_values[key] = v.name
-        names.append(by_values[key])
-    configs = (Configuration("nominal", blades),) + tuple(Configuration(v.name, blades) for v in variants)
+    variants, names = {}, []
+    for row in design:  # trajectories may cross: a point met twice is one configuration
+        name, v = combination(dict(zip(parameters, map(float, row))), nominal, inputs, blades)
+        names.append(name)
+        if v is not None:
+            variants[name] = v
+    configs = tuple(Configuration(n, blades) for n in dict.fromkeys(["nominal", *names]))
     plan = MorrisPlan(blades, tuple((n, *bounds[n]) for n in parameters), trajectories, levels, seed,
                       tuple(tuple(float(v) for v in row) for row in design), tuple(names))
     overrides = {b: dict(v) for b, v in QUICK_SETTINGS.items()} if quick else {}
     return Study("morris", configs, aero_model, airspeed_factors=AIRSPEED_FACTORS if quick else SCREENING_AIRSPEED_FACTORS,
-                 settings_overrides=overrides, kind="morris", variants=tuple(variants), plan=plan)
+                 settings_overrides=overrides, kind="morris", variants=tuple(variants.values()), plan=plan)
+
+
+@dataclass(frozen=True)
+class NotScreened:
+    """An output the screening could not screen, and why."""
+
+    reason: str
+
+    def __str__(self) -> str:
+        return self.reason
 
 
 # what the screening screens: the row's attribute, its scale, its label
@@ -228,7 +246,7 @@ OUTPUTS = {"d_omega_stab_pct": ("d_omega_stab", 100.0, "Δω_stab [%]"), "V_F_m_
 @dataclass(frozen=True)
 class ScreeningTable:
     """A Morris study's runs and, per output (Δω_stab in %, V_F in m/s), the elementary effects
-    (or why not: a run without a result or without a value), the parameters flagged as nonlinear or
+    (a ``Screening``, or a ``NotScreened``: a run without a result or a value), the parameters flagged as nonlinear or
     interacting, and the Sobol indices of the surface fitted to the runs where any is flagged."""
 
     sensitivity: object
@@ -263,14 +281,15 @@ class ScreeningTable:
         for key, series in run_outputs(table, plan).items():
             missing = int(np.sum(~np.isfinite(series)))
             if missing:
-                effects[key] = (f"{missing} of {len(series)} runs have no {OUTPUTS[key][2].split(' [')[0]} "
-                                + ("(no flutter up to the highest airspeed, or no result)" if key == "V_F_m_s"
-                                   else "(no vertex on the diagonal, or no result)"))
+                effects[key] = NotScreened(f"{missing} of {len(series)} runs have no {OUTPUTS[key][2].split(' [')[0]} "
+                                           + ("(no flutter up to the highest airspeed, or no result)"
+                                              if key == "V_F_m_s" else "(no vertex on the diagonal, or no result)"))
                 continue
             scr = morris_effects(bounds, design, series, plan.levels, plan.seed)
             effects[key] = scr
             big = float(np.max(scr.mu_star)) if len(scr.mu_star) else 0.0
-            flagged[key] = tuple(n for i in np.argsort(-scr.sigma) for n in (scr.names[i],)
+            ratio = np.where(scr.mu_star > 0.0, scr.sigma / np.where(scr.mu_star > 0.0, scr.mu_star, 1.0), 0.0)
+            flagged[key] = tuple(scr.names[i] for i in np.argsort(-ratio)
                                  if big > 0.0 and scr.mu_star[i] >= INFLUENTIAL * big
                                  and scr.sigma[i] > INTERACTION_RATIO * scr.mu_star[i])
             if flagged[key]:
@@ -314,11 +333,11 @@ class ScreeningTable:
                 if key in self.sobol:
                     s, ind = self.surrogates[key], self.sobol[key]
                     effects[key]["sobol"] = {"surrogate_r2": s.r2, "surrogate_loo_r2": s.loo_r2,
-                                             "curved": list(s.curved),
+                                             "surrogate_terms": [[s.names[i] for i in t] for t in s.terms],
                                              "S1": dict(zip(ind.names, map(float, ind.S1))),
                                              "ST": dict(zip(ind.names, map(float, ind.ST)))}
             else:
-                effects[key] = {"not_computed": scr}
+                effects[key] = {"not_computed": str(scr)}
         return {"study": self.study.name, "blades": self.plan.blades, "aero_model": self.study.aero_model,
                 "bounds": {n: [lo, hi] for n, lo, hi in self.plan.bounds}, "trajectories": self.plan.trajectories,
                 "levels": self.plan.levels, "seed": self.plan.seed, "effects": effects,
@@ -370,8 +389,9 @@ def morris_report(table: ScreeningTable, context: dict, chart: Path) -> str:
     lines += ["", "μ* (mean |elementary effect|), μ (mean effect) and σ (their spread), each in the output's unit per "
               "full range of the parameter.  σ/μ* > 0.5 on a parameter with μ* ≥ 10 % of the largest flags an effect "
               "that depends on where it is taken (nonlinear or interacting); then a quadratic surface is fitted to the "
-              "runs and its Sobol indices separate the two: ST − S1 is the variance share the parameter carries only "
-              "together with others.", "", f"![μ*, σ]({chart.name})", ""]
+              "runs and its Sobol indices (parameters uniform on their ranges) tell the two apart: S1 is the variance "
+              "share of the parameter alone (its linear and its own curved part), ST − S1 the share it carries only "
+              "together with others — ST ≈ S1 means no interaction.", "", f"![μ*, σ]({chart.name})", ""]
     for key, (_, _, label) in OUTPUTS.items():
         scr = table.effects.get(key)
         lines += [f"## {label}", ""]
@@ -388,8 +408,8 @@ def morris_report(table: ScreeningTable, context: dict, chart: Path) -> str:
                          f"{_fmt(ind.ST[i] if ind else math.nan, '.3f')} |")
         if ind is not None:
             sur = table.surrogates[key]
-            lines += ["", f"Flagged: {', '.join(table.flagged[key])}.  Surface: linear in every parameter, quadratic "
-                      f"and pairwise in {', '.join(sur.curved) or 'none'}; R² {sur.r2:.4f}, leave-one-out R² "
+            lines += ["", f"Flagged: {', '.join(table.flagged[key])}.  Surface: linear in every parameter and "
+                      f"{sur.n_extra} products and squares of the flagged; R² {sur.r2:.4f}, leave-one-out R² "
                       f"{sur.loo_r2:.4f}" + (" — the surface does not predict the runs well: read S1 and ST as rough"
                                              if sur.loo_r2 < 0.8 else "") + "."]
         else:
