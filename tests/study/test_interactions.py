@@ -194,8 +194,8 @@ def test_too_large_a_map_is_refused(g5, variants):
 
 def test_the_surface_fits_a_quadratic_exactly():
     """y = 1 + 2a − 3b + 4ab + 0.5a² + c (a, b, c on the unit cube of their ranges), a and b flagged:
-    the surface is y everywhere, R² = 1; on a two-level grid the squares are the linear terms and
-    are left out, the product kept."""
+    the forward selection finds the product and the square, and the surface is y everywhere, R² = 1;
+    on a two-level grid the squares are the linear terms and never enter, the product does."""
     bounds = {"a": (0.0, 2.0), "b": (-1.0, 1.0), "c": (10.0, 11.0)}
 
     def f(u):
@@ -208,9 +208,9 @@ def test_the_surface_fits_a_quadratic_exactly():
     probe = np.random.default_rng(0).random((50, 3))
     assert s(probe) == pytest.approx(f(probe), abs=1e-9)
     assert s.r2 == pytest.approx(1.0, abs=1e-12)
-    X2 = morris_design(bounds, trajectories=12, levels=2, seed=3)
-    unit2 = (X2 - [0.0, -1.0, 10.0]) / [2.0, 2.0, 1.0]
-    s2 = fit_surrogate(bounds, X2, unit2[:, 0] * unit2[:, 1], flagged=("a", "b"))
+    corners = {n: (0.0, 1.0) for n in "abcde"}  # 32 corners: room for the product
+    X2 = morris_design(corners, trajectories=12, levels=2, seed=3)
+    s2 = fit_surrogate(corners, X2, X2[:, 0] * X2[:, 1], flagged=("a", "b"))
     assert (0, 1) in s2.terms and (0, 0) not in s2.terms and s2.r2 == pytest.approx(1.0, abs=1e-12)
 
 
@@ -235,6 +235,8 @@ def test_the_leave_one_out_r2_is_refitting_without_each_point():
         coef, *_ = np.linalg.lstsq(columns(x[keep]), yu[keep], rcond=None)
         press += float((yu[i] - columns(x[i:i + 1]) @ coef)[0] ** 2)
     assert s.loo_r2 == pytest.approx(1.0 - press / np.sum((yu - yu.mean()) ** 2), rel=1e-9)
+    assert len(s.terms) <= len(x) // 2  # a surface, not an interpolation of the runs
+    assert (1, 2) in s.terms  # the product b·c the data carry
 
 
 def test_sobol_indices_of_a_known_surface():

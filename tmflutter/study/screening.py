@@ -91,8 +91,9 @@ SOBOL_SAMPLES = 2**13
 @dataclass(frozen=True)
 class Surrogate:
     """A quadratic response surface on the unit cube of the parameters' ranges: a constant, every
-    parameter linearly, and the products and squares of the ``flagged`` ones that the design can
-    tell apart (``terms``: index tuples, () the constant, (i,) linear, (i, j) a product or square).
+    parameter linearly, and the products and squares of the ``flagged`` ones chosen by their
+    leave-one-out error (``terms``: index tuples, () the constant, (i,) linear, (i, j) a product or
+    square).
 
     ``loo_r2`` is the leave-one-out coefficient of determination (1 − PRESS / Σ(y − ȳ)²) over the
     design's distinct points."""
@@ -118,12 +119,21 @@ def _columns(x: np.ndarray, terms) -> np.ndarray:
     return np.column_stack([np.prod(x[:, list(t)], axis=1) if t else np.ones(len(x)) for t in terms])
 
 
+def _press(A: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares coefficients and the leave-one-out sum of squares (from the leverages)."""
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    residual = y - A @ coef
+    hat = np.einsum("ij,ji->i", A, np.linalg.pinv(A))
+    return coef, float(np.sum((residual / (1.0 - np.minimum(hat, 1.0 - 1e-12))) ** 2))
+
+
 def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, flagged) -> Surrogate:
     """Least squares of the quadratic surface to the design's distinct points (trajectories that
-    cross meet a point twice, with the same output).  Beyond the linear terms, in this order while
-    each stays independent on the design and the terms stay fewer than the points: the products
-    among ``flagged`` (most suspect first), the products of a flagged parameter with the others,
-    the squares of the flagged (on a two-level grid a square is its linear term and is left out)."""
+    cross meet a point twice, with the same output): the linear terms, then — forward selection by
+    the leave-one-out error — the products among ``flagged``, of a flagged parameter with any other,
+    and the squares of the flagged, each added while it is independent on the design, lowers the
+    leave-one-out error, and the terms stay at most half the points (no surface that merely
+    interpolates the runs; on a two-level grid a square is its linear term and never enters)."""
     names = tuple(bounds)
     lo = np.array([b[0] for b in bounds.values()])
     width = np.array([b[1] - b[0] for b in bounds.values()])
@@ -132,22 +142,31 @@ def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, flagged
     idx = [names.index(f) for f in flagged if f in names]
     others = [i for i in range(len(names)) if i not in idx]
     terms = [()] + [(i,) for i in range(len(names))]
-    if len(terms) >= len(y) or np.linalg.matrix_rank(_columns(x, terms)) < len(terms):
-        raise InputError(f"{len(y)} distinct runs cannot fit a linear surface in {len(names)} parameters")
-    extra = list(combinations(idx, 2)) + [(i, j) for i in idx for j in others] + [(i, i) for i in idx]
-    for t in extra:
-        if len(terms) + 1 >= len(y) - 1:
+    limit = len(y) // 2
+    if len(terms) > limit or np.linalg.matrix_rank(_columns(x, terms)) < len(terms):
+        raise InputError(f"{len(y)} distinct runs are too few for a surface in {len(names)} parameters: "
+                         "more trajectories")
+    candidates = list(dict.fromkeys(tuple(sorted(t)) for t in list(combinations(idx, 2))
+                                    + [(i, j) for i in idx for j in others] + [(i, i) for i in idx]))
+    _, best = _press(_columns(x, terms), y)
+    while len(terms) < limit and candidates:
+        scored = []
+        for t in candidates:
+            A = _columns(x, terms + [t])
+            if np.linalg.matrix_rank(A) == A.shape[1]:
+                scored.append((_press(A, y)[1], t))
+        if not scored:
             break
-        trial = terms + [tuple(sorted(t))]
-        if np.linalg.matrix_rank(_columns(x, trial)) == len(trial):
-            terms = trial
+        press, t = min(scored)
+        if not press < best * (1.0 - 1e-6):
+            break
+        terms.append(t)
+        candidates.remove(t)
+        best = press
     A = _columns(x, terms)
-    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    residual = y - A @ coef
+    coef, press = _press(A, y)
     ss = float(np.sum((y - y.mean()) ** 2))
-    hat = np.einsum("ij,ji->i", A, np.linalg.pinv(A))  # leverages: the leave-one-out residuals
-    press = float(np.sum((residual / (1.0 - np.minimum(hat, 1.0 - 1e-12))) ** 2))
-    r2 = 1.0 - float(np.sum(residual**2)) / ss if ss > 0.0 else 1.0
+    r2 = 1.0 - float(np.sum((y - A @ coef) ** 2)) / ss if ss > 0.0 else 1.0
     loo = 1.0 - press / ss if ss > 0.0 else 1.0
     return Surrogate(names, tuple(names[i] for i in idx), tuple(terms), coef, r2, loo)
 
@@ -409,7 +428,9 @@ def morris_report(table: ScreeningTable, context: dict, chart: Path) -> str:
         if ind is not None:
             sur = table.surrogates[key]
             lines += ["", f"Flagged: {', '.join(table.flagged[key])}.  Surface: linear in every parameter and "
-                      f"{sur.n_extra} products and squares of the flagged; R² {sur.r2:.4f}, leave-one-out R² "
+                      f"{sur.n_extra} products and squares of the flagged (chosen by the leave-one-out error: "
+                      f"{', '.join('·'.join(sur.names[i] for i in t) for t in sur.terms if len(t) == 2) or 'none'}); "
+                      f"R² {sur.r2:.4f}, leave-one-out R² "
                       f"{sur.loo_r2:.4f}" + (" — the surface does not predict the runs well: read S1 and ST as rough"
                                              if sur.loo_r2 < 0.8 else "") + "."]
         else:
