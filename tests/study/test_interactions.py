@@ -79,7 +79,9 @@ def test_the_map_runs_from_the_readme_command(quick_study_dir, tmp_path):
     assert "20 reused" in proc.stderr  # four configurations' five operating points
     for name in ("interactions.csv", "interactions.json", "interactions.png", "report.md"):
         assert (out / name).stat().st_size > 0
-    cells = {(float(r["a_value"]), float(r["b_value"])): r for r in _rows(out / "interactions.csv")}
+    csv_cells = {(float(r["a_value"]), float(r["b_value"])): r for r in _rows(out / "interactions.csv")}
+    cells = {(c["a_value"], c["b_value"]): c for c in json.loads((out / "interactions.json").read_text())["pairs"][0]["cells"]}
+    assert sorted(csv_cells) == sorted(cells)
     assert sorted(cells) == [(-0.2, 0.0), (-0.2, 0.1), (0.0, 0.0), (0.0, 0.1), (0.2, 0.0), (0.2, 0.1)]
     one_at_a_time = {r["variant"]: r for r in _rows(quick_study_dir[0] / "sensitivity.csv") if r["blades"] == "rigid"}
     for point, variant in (((0.2, 0.0), "CMa_const_plus"), ((-0.2, 0.0), "CMa_const_minus"), ((0.0, 0.1), "sweep_plus"),
@@ -89,10 +91,12 @@ def test_the_map_runs_from_the_readme_command(quick_study_dir, tmp_path):
                 (point, column)
     for r in cells.values():
         for q, unit in (("d_omega_stab", ""), ("dV_F", "_m_s")):
-            total = float(r[f"{q}{unit}"])
-            line_a = float(cells[(float(r["a_value"]), 0.0)][f"{q}{unit}"])
-            line_b = float(cells[(0.0, float(r["b_value"]))][f"{q}{unit}"])
-            assert float(r[f"{q}_interaction{unit}"]) == pytest.approx(total - line_a - line_b, abs=1e-12)
+            total = r[f"{q}{unit}"]
+            line_a = cells[(r["a_value"], 0.0)][f"{q}{unit}"]
+            line_b = cells[(0.0, r["b_value"])][f"{q}{unit}"]
+            assert r[f"{q}_interaction{unit}"] == pytest.approx(total - line_a - line_b, abs=1e-12)
+            assert float(csv_cells[(r["a_value"], r["b_value"])][f"{q}_interaction{unit}"]) == \
+                pytest.approx(r[f"{q}_interaction{unit}"], rel=1e-9, abs=1e-15)
     # the corner is genuinely two changes: not one of the one-at-a-time points
     assert float(cells[(0.2, 0.1)]["omega_stab_rad_s"]) != pytest.approx(float(cells[(0.0, 0.1)]["omega_stab_rad_s"]),
                                                                           rel=1e-4)
@@ -109,9 +113,10 @@ def test_the_morris_screening_runs_from_the_readme_command(quick_study_dir, tmp_
     proc = subprocess.run(CLI + ["--study", "morris", "--blades", "rigid", "--quick", "--jobs", "2", "--quiet",
                                  "-o", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=1200)
     assert proc.returncode == 0, proc.stderr
-    runs = _rows(out / "morris_runs.csv")
     data = json.loads((out / "morris.json").read_text())
-    names = list(data["bounds"])
+    runs = data["runs"]  # morris_runs.csv holds the same to 10 digits
+    assert len(_rows(out / "morris_runs.csv")) == len(runs)
+    names = data["parameters"]
     assert names == ["CLa", "CLa_grad", "CL0", "CL0_grad", "CMa", "CMa_grad", "CD0", "CD0_grad", "sweep"]
     assert len(runs) == 2 * (9 + 1)
     lo = np.array([data["bounds"][n][0] for n in names])

@@ -358,6 +358,7 @@ class ScreeningTable:
             else:
                 effects[key] = {"not_computed": str(scr)}
         return {"study": self.study.name, "blades": self.plan.blades, "aero_model": self.study.aero_model,
+                "parameters": [n for n, _, _ in self.plan.bounds],
                 "bounds": {n: [lo, hi] for n, lo, hi in self.plan.bounds}, "trajectories": self.plan.trajectories,
                 "levels": self.plan.levels, "seed": self.plan.seed, "effects": effects,
                 "runs": [r.values() for r in self.run_rows()], "failures": self.failures,
