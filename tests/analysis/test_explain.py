@@ -52,6 +52,26 @@ def test_pylon_vertex_gradient_against_finite_differences(blades):
     assert g.value == pytest.approx(find_f_stab(tm, model, 0).omega_stab_rad_s, rel=1e-4)  # the pylon command's
 
 
+@pytest.mark.parametrize("hub", ["g5_articulated", "g5_gimbal"])
+def test_the_gradient_holds_on_flapping_hubs(hub):
+    """The pylon vertex's gradient for the pitch derivatives of G5 on an articulated hub and on a
+    gimbal (SPEC §9; the derivatives summarize the hub's flapping H as they do a rigid hub's)
+    against the central differences of the re-solved vertex, to 1 %."""
+    from tmflutter.inputs.propeller import load_propeller
+    from support import ROOT
+    prop, settings = load_propeller(ROOT / "propeller_models" / f"{hub}.toml")
+    tm = identify(cases(prop, settings, "rigid", "unsteady"))
+    model = PylonModel.from_toml(None)
+    g = pylon_gradient(tm, model, 0)
+    steps = _steps(derivatives_at(tm, None, 0))
+    fd = {}
+    for n in PITCH_DERIVATIVES:
+        w = [find_f_stab(with_derivative_changed(tm, {n: s * steps[n]}), model, 0, rel_tol=VERTEX_TOLERANCE)
+             .omega_stab_rad_s for s in (1.0, -1.0)]
+        fd[n] = (w[0] - w[1]) / (2 * steps[n])
+    _agree(g.gradient, fd, PITCH_DERIVATIVES)
+
+
 @pytest.fixture(scope="module", params=["rigid", "elastic"])
 def five_airspeeds(request, g5):
     prop, settings = g5

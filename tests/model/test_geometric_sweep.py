@@ -46,6 +46,41 @@ def test_rigid_blades_differ_only_by_the_section_mass_offset(g5):
                            "unsteady", settings))
 
 
+@pytest.mark.parametrize("s", [0.1, 0.2])
+def test_the_swept_elastic_blade_against_a_curved_frame(g5, s):
+    """A uniform untwisted elastic blade swept as geometry by s (r/R)² in its plane: its hinge chain's
+    first four modes against a 3-D frame of 120 straight elements along the same curve (the
+    bending–torsion coupling of a curved beam comes from the geometry alone) — at the variants' s =
+    0.1 m to the chain's own discretization error on the straight blade (1 %, oop2 3 %; at 0.2 m the
+    torsion mode is 1.04 % off) — and the sweep's shift of the first flap frequency (−0.7 % at 0.1 m,
+    −2.7 % at 0.2 m) to 15 % of itself (a chain whose hinge axes kept the blade frame's directions
+    shifted it by −2.2 % and −8 %)."""
+    from support.frame_fe import frame_frequencies_hz
+    from tmflutter.model.blade_modes import blade_modes
+    from tmflutter.model.mjmodel import THICKNESS_GYRATION_RATIO
+    from model.test_elastic import uniform_blade
+    prop, settings = g5
+    EI, GJ, chord, mass = 2.0e4, 3.0e3, 0.2, 3.0
+    straight = uniform_blade(prop, EI, GJ, chord, mass)
+    r0, R = straight.blade.root_radius_m, straight.radius_m
+    polar = mass * (straight.blade.torsion_radius_of_gyration_over_chord * chord) ** 2 * (1 + THICKNESS_GYRATION_RATIO**2)
+    x = np.linspace(r0, R, 121)
+    chain, frame = {}, {}
+    for sweep in (0.0, s):
+        modes = blade_modes(_swept(straight, "geometric", sweep), settings, 0.0, 0.0, n_modes=4)
+        chain[sweep] = [m.frequency_hz for m in modes]
+        assert [m.label for m in modes] == ["oop1", "ip1", "tor1", "oop2"]
+        frame[sweep] = frame_frequencies_hz(np.column_stack([x, sweep * (x / R) ** 2, 0 * x]), lambda r: EI,
+                                            lambda r: 4 * EI, lambda r: GJ, lambda r: mass, lambda r: polar, 4)
+    if s == 0.1:
+        for got, fe, tol in zip(chain[s], frame[s], (0.01, 0.01, 0.01, 0.03)):
+            assert got == pytest.approx(fe, rel=tol)
+    shift_chain = chain[s][0] / chain[0.0][0] - 1.0
+    shift_frame = frame[s][0] / frame[0.0][0] - 1.0
+    assert shift_frame < -0.005 * (s / 0.1) ** 2  # the coupling is there to be checked
+    assert shift_chain == pytest.approx(shift_frame, rel=0.15)
+
+
 @pytest.mark.slow
 def test_stiff_elastic_geometric_sweep_approaches_the_rigid_one(g5):
     """With EI and GJ × 100 the elastic blade with the geometric sweep approaches the rigid one:

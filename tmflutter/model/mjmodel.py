@@ -93,11 +93,25 @@ def sweep_offset(prop: Propeller, r) -> np.ndarray:
 def axis_offset(prop: Propeller, r) -> np.ndarray:
     """Where the blade's mass and hinge line lies off the straight pitch axis at radii ``r`` (..., 3):
     −``sweep_offset`` for a geometric sweep, none for an aerodynamic one.  The elastic chain's
-    segment roots move onto it; the hinge axes keep the blade frame's directions (a kinked chain:
-    the curve's local sweep angle, 2s/R = 7.6° at the tip for s = 0.1 m, is not followed) and the
+    segment roots move onto it, its hinge axes turn with its tangent (``hinge_axes``) and the
     springs keep their radial lengths."""
     r = np.asarray(r, dtype=float)
     return -sweep_offset(prop, r) if prop.blade.sweep_kind == "geometric" else np.zeros(r.shape + (3,))
+
+
+def hinge_axes(prop: Propeller, r: float) -> dict[str, str]:
+    """The elastic hinges' axes at radius ``r`` in the blade frame: torsion along the blade's axis
+    (the curve of a geometric sweep: its local sweep angle is 2s/R = 7.6° at the tip for s = 0.1 m),
+    the two bending axes square to it — a bending moment of a curved blade twists it where the axis
+    turns, as a beam's does.  A straight blade's: the blade frame's own (``BLADE_HINGES``)."""
+    if prop.blade.sweep_kind != "geometric" or prop.blade.sweep_m == 0.0:
+        return dict(BLADE_HINGES)
+    h = 1e-6 * prop.radius_m
+    tangent = np.array([2.0 * h, 0.0, 0.0]) + axis_offset(prop, r + h) - axis_offset(prop, r - h)
+    tangent /= np.linalg.norm(tangent)
+    flap = np.array([0.0, 1.0, 0.0]) - tangent[1] * tangent
+    flap /= np.linalg.norm(flap)
+    return {"oop": _fmt(flap), "ip": _fmt(np.cross(tangent, flap)), "tor": _fmt(tangent)}
 
 
 def blade_segment_inertia(prop: Propeller, r_start: float, r_end: float) -> BodyInertia:
@@ -387,7 +401,7 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
             lines.append(f'{indent}<body name="{name}" {where}>\n')
             lines.append(_inertial_xml(inertias[i], indent + "  "))
             if elastic is not None:
-                for kind, axis in BLADE_HINGES:
+                for kind, axis in hinge_axes(prop, float(edges[i])).items():
                     stiffness = springs[kind][i]
                     lines.append(f'{indent}  <joint name="blade{k}_{kind}{i}" type="hinge" axis="{axis}" '
                                  f'stiffness="{stiffness:.17g}" damping="{elastic.damping_time_s * stiffness:.17g}"/>\n')

@@ -201,17 +201,9 @@ INTERACTION_COLUMNS = ("pair", "a", "a_value", "b", "b_value", "omega_stab_rad_s
 QUANTITIES = ("d_omega_stab", "dV_F_m_s")
 
 
-@dataclass(frozen=True)
-class InteractionTable:
-    """The maps of an interaction study, read off its sensitivity table (the changes against the
-    nominal)."""
-
-    sensitivity: object
-    plan: InteractionPlan
-
-    @classmethod
-    def from_sensitivity(cls, table) -> "InteractionTable":
-        return cls(table, table.study.plan)
+class OnSensitivity:
+    """A table read off a study's sensitivity table (its ``sensitivity``): the study, failures,
+    tallies and rows are that table's."""
 
     @property
     def study(self) -> Study:
@@ -228,6 +220,19 @@ class InteractionTable:
     @property
     def rows(self) -> tuple:
         return self.sensitivity.rows
+
+
+@dataclass(frozen=True)
+class InteractionTable(OnSensitivity):
+    """The maps of an interaction study, read off its sensitivity table (the changes against the
+    nominal)."""
+
+    sensitivity: object
+    plan: InteractionPlan
+
+    @classmethod
+    def from_sensitivity(cls, table) -> "InteractionTable":
+        return cls(table, table.study.plan)
 
     def _row(self, config: Configuration):
         try:

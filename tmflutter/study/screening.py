@@ -20,7 +20,7 @@ from ..inputs.variants import ELASTIC_ONLY_PARAMETERS, TABLE1_PARAMETERS, TABLE1
 from ..io.files import save_figure, write_json, write_text
 from .definition import AIRSPEED_FACTORS, QUICK_SETTINGS, Configuration, Study, StudyInputs
 from .flap import rows_csv, run_tally
-from .interactions import SCREENING_AIRSPEED_FACTORS, bounds_of, check_ranges, combination
+from .interactions import SCREENING_AIRSPEED_FACTORS, OnSensitivity, bounds_of, check_ranges, combination
 
 # More runs than this is a study to split or a cluster to ask for: a screening of k parameters
 # takes r (k + 1) runs.
@@ -263,7 +263,7 @@ OUTPUTS = {"d_omega_stab_pct": ("d_omega_stab", 100.0, "Δω_stab [%]"), "V_F_m_
 
 
 @dataclass(frozen=True)
-class ScreeningTable:
+class ScreeningTable(OnSensitivity):
     """A Morris study's runs and, per output (Δω_stab in %, V_F in m/s), the elementary effects
     (a ``Screening``, or a ``NotScreened``: a run without a result or a value), the parameters flagged as nonlinear or
     interacting, and the Sobol indices of the surface fitted to the runs where any is flagged."""
@@ -274,22 +274,6 @@ class ScreeningTable:
     flagged: dict
     surrogates: dict
     sobol: dict
-
-    @property
-    def study(self) -> Study:
-        return self.sensitivity.study
-
-    @property
-    def failures(self) -> dict:
-        return self.sensitivity.failures
-
-    @property
-    def statistics(self) -> dict:
-        return self.sensitivity.statistics
-
-    @property
-    def rows(self) -> tuple:
-        return self.sensitivity.rows
 
     @classmethod
     def from_sensitivity(cls, table) -> "ScreeningTable":
