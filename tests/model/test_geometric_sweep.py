@@ -84,23 +84,26 @@ def test_the_swept_elastic_blade_against_a_curved_frame(g5, s):
 @pytest.mark.slow
 def test_stiff_elastic_geometric_sweep_approaches_the_rigid_one(g5):
     """With EI and GJ × 100 the elastic blade with the geometric sweep approaches the rigid one:
-    every derivative within 1 % (of itself or of its group's largest), the elastic difference shrunk
-    with the compliance (the ×1 gap / 100 within a factor of three)."""
+    every derivative within 1 % (of itself or of its group's largest), and between × 10 and × 100
+    the gap shrinks as the compliance, by 1/10 (within a factor of two: 0.07–0.17 measured; from the
+    × 1 blade it shrinks faster for Cy_θ, whose gap there is not yet linear in the compliance)."""
     prop, settings = g5
     swept = _swept(prop, "geometric")
-    el = swept.blade.elastic
-    for parameter in ("EI_oop", "EI_ip", "GJ"):
-        el = el.scaled(parameter, 100.0)
-    stiff = replace(swept, blade=replace(swept.blade, elastic=el))
-    rigid, soft, hard = (identify(cases(p, settings, blades, "unsteady"), jobs=2).derivatives()
-                         for p, blades in ((swept, "rigid"), (swept, "elastic"), (stiff, "elastic")))
+
+    def stiffened(factor):
+        el = swept.blade.elastic
+        for parameter in ("EI_oop", "EI_ip", "GJ"):
+            el = el.scaled(parameter, factor)
+        return replace(swept, blade=replace(swept.blade, elastic=el))
+    rigid, ten, hard = (identify(cases(p, settings, blades, "unsteady"), jobs=2).derivatives()
+                        for p, blades in ((swept, "rigid"), (stiffened(10.0), "elastic"), (stiffened(100.0), "elastic")))
     for name in ALL_DERIVATIVES:
         scale = max(abs(rigid[n][0]) for n in ALL_DERIVATIVES if derivative_group(n) == derivative_group(name))
         gap_stiff = abs(hard[name][0] - rigid[name][0])
         assert gap_stiff <= max(0.01 * abs(rigid[name][0]), 0.01 * scale), name
-        gap_soft = abs(soft[name][0] - rigid[name][0])
-        if gap_soft > 0.05 * scale:
-            assert 0.003 < gap_stiff / gap_soft < 0.03, name
+        gap_ten = abs(ten[name][0] - rigid[name][0])
+        if gap_ten > 0.005 * scale:
+            assert 0.05 < gap_stiff / gap_ten < 0.2, name
 
 
 def test_an_unknown_sweep_kind_is_refused(tmp_path):
