@@ -85,7 +85,7 @@ def test_the_swept_elastic_blade_against_a_curved_frame(g5, s):
 def test_stiff_elastic_geometric_sweep_approaches_the_rigid_one(g5):
     """With EI and GJ × 100 the elastic blade with the geometric sweep approaches the rigid one:
     every derivative within 1 % (of itself or of its group's largest), and between × 10 and × 100
-    the gap shrinks as the compliance, by 1/10 (within a factor of two: 0.07–0.17 measured; from the
+    the gap keeps its sign and shrinks as the compliance, by 1/10 (within a factor of two: 0.07–0.17 measured; from the
     × 1 blade it shrinks faster for Cy_θ, whose gap there is not yet linear in the compliance)."""
     prop, settings = g5
     swept = _swept(prop, "geometric")
@@ -99,11 +99,11 @@ def test_stiff_elastic_geometric_sweep_approaches_the_rigid_one(g5):
                         for p, blades in ((swept, "rigid"), (stiffened(10.0), "elastic"), (stiffened(100.0), "elastic")))
     for name in ALL_DERIVATIVES:
         scale = max(abs(rigid[n][0]) for n in ALL_DERIVATIVES if derivative_group(n) == derivative_group(name))
-        gap_stiff = abs(hard[name][0] - rigid[name][0])
-        assert gap_stiff <= max(0.01 * abs(rigid[name][0]), 0.01 * scale), name
-        gap_ten = abs(ten[name][0] - rigid[name][0])
-        if gap_ten > 0.005 * scale:
-            assert 0.05 < gap_stiff / gap_ten < 0.2, name
+        gap_stiff = hard[name][0] - rigid[name][0]
+        assert abs(gap_stiff) <= max(0.01 * abs(rigid[name][0]), 0.01 * scale), name
+        gap_ten = ten[name][0] - rigid[name][0]
+        if abs(gap_ten) > 0.005 * scale:
+            assert 0.05 < gap_stiff / gap_ten < 0.2, name  # same sign, a tenth
 
 
 def test_an_unknown_sweep_kind_is_refused(tmp_path):

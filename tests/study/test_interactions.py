@@ -325,3 +325,38 @@ def test_what_the_studies_cannot_vary_is_refused(g5, variants):
     swept = replace(prop, blade=replace(prop.blade, sweep_m=0.05, sweep_kind="geometric"))
     with pytest.raises(InputError, match="swept as geometry"):
         interactions_study(SimpleNamespace(propeller=swept, variants=variants), [("CLa", "sweep")], blades="rigid")
+
+
+def test_a_term_that_fits_one_run_alone_is_not_taken():
+    """Two-level points where a = b = 1 occurs once, with an outlier there: the product a·b would fit
+    that run alone (leverage 1, no leave-one-out prediction of it) and stays out of the surface."""
+    import itertools
+    bounds = {n: (0.0, 1.0) for n in "abcd"}
+    X = np.array([p for p in itertools.product((0.0, 1.0), repeat=4) if not (p[0] == p[1] == 1.0)]
+                 + [(1.0, 1.0, 0.0, 0.0)])
+    y = X @ [1.0, 2.0, 3.0, 4.0] + 0.01 * np.sin(np.arange(len(X)))
+    y[-1] += 5.0
+    s = fit_surrogate(bounds, X, y, flagged=("a", "b"))
+    assert (0, 1) not in s.terms
+
+
+def test_too_few_runs_for_a_surface_leave_the_sobol_analysis_out():
+    """Two trajectories of three parameters (at most eight points): a flagged interaction gets no
+    surface with products — the table says so instead of failing after the runs."""
+    bounds = {"a": (0.0, 1.0), "b": (0.0, 1.0), "c": (0.0, 1.0)}
+    X = morris_design(bounds, trajectories=2, seed=5)
+    names = [f"run{i}" for i in range(len(X))]
+    plan = MorrisPlan("rigid", tuple((n, *b) for n, b in bounds.items()), 2, 4, 5, tuple(map(tuple, X)), tuple(names))
+    rows = {n: SimpleNamespace(d_omega_stab=(x[0] + 4 * x[1] * x[2] - 2 * x[2]) / 100,
+                               result=SimpleNamespace(V_F_m_s=150.0 + x[0])) for n, x in zip(names, X)}
+
+    class Table:
+        study = SimpleNamespace(plan=plan, name="morris", aero_model="unsteady")
+        failures, statistics = {}, {}
+
+        def row(self, name, blades):
+            return rows[name]
+    t = ScreeningTable.from_sensitivity(Table())
+    assert t.flagged["d_omega_stab_pct"]
+    assert "too few for a surface" in str(t.sobol["d_omega_stab_pct"])
+    assert "not_computed" in t.to_dict()["effects"]["d_omega_stab_pct"]["sobol"]

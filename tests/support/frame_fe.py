@@ -64,7 +64,7 @@ def frame_frequencies_hz(points: np.ndarray, EI_oop, EI_ip, GJ, mass, polar, n_m
         T = scipy.linalg.block_diag(R, R, R, R)
         x = 0.5 * (a[0] + b[0])
         dx = b[0] - a[0]
-        EA = 1e4 * float(EI_ip(x)) / L**2  # inextensible next to bending
+        EA = 100.0 * float(EI_ip(x)) / L**2  # inextensible next to bending, and K still well conditioned
         k, m = element_matrices(L, EA, float(GJ(x)), float(EI_oop(x)), float(EI_ip(x)), float(mass(x)) * dx / L,
                                 float(polar(x)) * dx / L)
         dofs = list(range(6 * e, 6 * e + 12))

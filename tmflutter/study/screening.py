@@ -119,12 +119,20 @@ def _columns(x: np.ndarray, terms) -> np.ndarray:
     return np.column_stack([np.prod(x[:, list(t)], axis=1) if t else np.ones(len(x)) for t in terms])
 
 
+# a term that gives one point a leverage this close to 1 fits that point alone: its leave-one-out
+# residual is not defined, and a term that only absorbs one run is no surface
+LEVERAGE_LIMIT = 1.0 - 1e-6
+
+
 def _press(A: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
-    """Least-squares coefficients and the leave-one-out sum of squares (from the leverages)."""
+    """Least-squares coefficients and the leave-one-out sum of squares (from the leverages; inf
+    where a point's leverage reaches ``LEVERAGE_LIMIT``)."""
     coef, *_ = np.linalg.lstsq(A, y, rcond=None)
     residual = y - A @ coef
     hat = np.einsum("ij,ji->i", A, np.linalg.pinv(A))
-    return coef, float(np.sum((residual / (1.0 - np.minimum(hat, 1.0 - 1e-12))) ** 2))
+    if np.max(hat) > LEVERAGE_LIMIT:
+        return coef, math.inf
+    return coef, float(np.sum((residual / (1.0 - hat)) ** 2))
 
 
 def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, flagged) -> Surrogate:
@@ -143,9 +151,9 @@ def fit_surrogate(bounds: dict, design: np.ndarray, outputs: np.ndarray, flagged
     others = [i for i in range(len(names)) if i not in idx]
     terms = [()] + [(i,) for i in range(len(names))]
     limit = len(y) // 2
-    if len(terms) > limit or np.linalg.matrix_rank(_columns(x, terms)) < len(terms):
-        raise InputError(f"{len(y)} distinct runs are too few for a surface in {len(names)} parameters: "
-                         "more trajectories")
+    if len(terms) >= limit or np.linalg.matrix_rank(_columns(x, terms)) < len(terms):
+        raise InputError(f"{len(y)} distinct runs are too few for a surface with products in {len(names)} "
+                         "parameters: more trajectories")
     candidates = list(dict.fromkeys(tuple(sorted(t)) for t in list(combinations(idx, 2))
                                     + [(i, j) for i in idx for j in others] + [(i, i) for i in idx]))
     _, best = _press(_columns(x, terms), y)
@@ -250,7 +258,7 @@ def morris_study(inputs: StudyInputs, parameters=None, trajectories: int | None 
 
 @dataclass(frozen=True)
 class NotScreened:
-    """An output the screening could not screen, and why."""
+    """An output the screening could not screen, or a surface it could not fit, and why."""
 
     reason: str
 
@@ -296,7 +304,11 @@ class ScreeningTable(OnSensitivity):
                                  if big > 0.0 and scr.mu_star[i] >= INFLUENTIAL * big
                                  and scr.sigma[i] > INTERACTION_RATIO * scr.mu_star[i])
             if flagged[key]:
-                surrogates[key] = fit_surrogate(bounds, design, series, flagged[key])
+                try:
+                    surrogates[key] = fit_surrogate(bounds, design, series, flagged[key])
+                except InputError as exc:  # the runs are done: say why there is no surface, keep the rest
+                    sobol[key] = NotScreened(str(exc))
+                    continue
                 sobol[key] = sobol_indices(surrogates[key], seed=plan.seed)
         return cls(table, plan, effects, flagged, surrogates, sobol)
 
@@ -317,6 +329,7 @@ class ScreeningTable(OnSensitivity):
             if not isinstance(scr, Screening):
                 continue
             ind = self.sobol.get(key)
+            ind = ind if isinstance(ind, SobolIndices) else None
             for i, n in enumerate(scr.names):
                 out.append(_Values({"output": key, "parameter": n, "mu_star": float(scr.mu_star[i]),
                                     "mu": float(scr.mu[i]), "sigma": float(scr.sigma[i]),
@@ -333,7 +346,9 @@ class ScreeningTable(OnSensitivity):
                 effects[key] = {"ranking": scr.ranking(), "flagged": list(self.flagged.get(key, ())),
                                 "parameters": {n: {"mu_star": float(scr.mu_star[i]), "mu": float(scr.mu[i]),
                                                    "sigma": float(scr.sigma[i])} for i, n in enumerate(scr.names)}}
-                if key in self.sobol:
+                if isinstance(self.sobol.get(key), NotScreened):
+                    effects[key]["sobol"] = {"not_computed": str(self.sobol[key])}
+                elif key in self.sobol:
                     s, ind = self.surrogates[key], self.sobol[key]
                     effects[key]["sobol"] = {"surrogate_r2": s.r2, "surrogate_loo_r2": s.loo_r2,
                                              "surrogate_terms": [[s.names[i] for i in t] for t in s.terms],
@@ -403,6 +418,8 @@ def morris_report(table: ScreeningTable, context: dict, chart: Path) -> str:
             lines += [f"Not computed: {scr}.", ""]
             continue
         ind = table.sobol.get(key)
+        missing = ind if isinstance(ind, NotScreened) else None
+        ind = ind if isinstance(ind, SobolIndices) else None
         lines += ["| rank | parameter | μ* | μ | σ | σ/μ* | S1 | ST |", "|---:|---|---:|---:|---:|---:|---:|---:|"]
         order = list(np.argsort(-scr.mu_star))
         for rank, i in enumerate(order, 1):
@@ -415,9 +432,11 @@ def morris_report(table: ScreeningTable, context: dict, chart: Path) -> str:
             lines += ["", f"Flagged: {', '.join(table.flagged[key])}.  Surface: linear in every parameter and "
                       f"{sur.n_extra} products and squares of the flagged (chosen by the leave-one-out error: "
                       f"{', '.join('·'.join(sur.names[i] for i in t) for t in sur.terms if len(t) == 2) or 'none'}); "
-                      f"R² {sur.r2:.4f}, leave-one-out R² "
-                      f"{sur.loo_r2:.4f}" + (" — the surface does not predict the runs well: read S1 and ST as rough"
-                                             if sur.loo_r2 < 0.8 else "") + "."]
+                      f"R² {sur.r2:.4f}, leave-one-out R² {sur.loo_r2:.4f} (the score the terms were chosen by: "
+                      "optimistic)" + (" — the surface does not predict the runs well: read S1 and ST as rough"
+                                       if sur.loo_r2 < 0.8 else "") + "."]
+        elif missing is not None:
+            lines += ["", f"Flagged: {', '.join(table.flagged[key])}; no Sobol analysis: {missing}."]
         else:
             lines += ["", "No parameter flagged: the effects are close to linear and additive over the ranges "
                       "(no Sobol analysis)."]
