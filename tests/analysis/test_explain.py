@@ -35,20 +35,27 @@ def _agree(analytic: dict, fd: dict, names) -> None:
         assert abs(analytic[n] - fd[n]) <= 0.01 * max(abs(fd[n]), floor), (n, analytic[n], fd[n])
 
 
+def _pylon_against_differences(tm, model, names):
+    """The pylon gradient at operating point 0, each of ``names`` held to the central difference of
+    the re-solved vertex (``_agree``); returns the gradient."""
+    g = pylon_gradient(tm, model, 0)
+    steps = _steps(derivatives_at(tm, None, 0))
+    fd = {}
+    for n in names:
+        w = [find_f_stab(with_derivative_changed(tm, {n: s * steps[n]}), model, 0, rel_tol=VERTEX_TOLERANCE)
+             .omega_stab_rad_s for s in (1.0, -1.0)]
+        fd[n] = (w[0] - w[1]) / (2 * steps[n])
+    _agree(g.gradient, fd, names)
+    return g
+
+
 @pytest.mark.parametrize("blades", ["rigid", "elastic"])
 def test_pylon_vertex_gradient_against_finite_differences(blades):
     """Acceptance 1, pylon: ∂ω_stab/∂C_k of all 16 derivatives equal the central differences of the
     re-solved vertex to 1 % (measured: 2e-6 rigid)."""
     tm = read_transfer_matrix(REFERENCE / f"g5_{blades}_unsteady.h5")
     model = PylonModel.from_toml(None)
-    g = pylon_gradient(tm, model, 0)
-    steps = _steps(derivatives_at(tm, None, 0))
-    fd = {}
-    for n in ALL_DERIVATIVES:
-        w = [find_f_stab(with_derivative_changed(tm, {n: s * steps[n]}), model, 0, rel_tol=VERTEX_TOLERANCE)
-             .omega_stab_rad_s for s in (1.0, -1.0)]
-        fd[n] = (w[0] - w[1]) / (2 * steps[n])
-    _agree(g.gradient, fd, ALL_DERIVATIVES)
+    g = _pylon_against_differences(tm, model, ALL_DERIVATIVES)
     assert g.value == pytest.approx(find_f_stab(tm, model, 0).omega_stab_rad_s, rel=1e-4)  # the pylon command's
 
 
@@ -60,16 +67,8 @@ def test_the_gradient_holds_on_flapping_hubs(hub):
     from tmflutter.inputs.propeller import load_propeller
     from support import ROOT
     prop, settings = load_propeller(ROOT / "propeller_models" / f"{hub}.toml")
-    tm = identify(cases(prop, settings, "rigid", "unsteady"))
-    model = PylonModel.from_toml(None)
-    g = pylon_gradient(tm, model, 0)
-    steps = _steps(derivatives_at(tm, None, 0))
-    fd = {}
-    for n in PITCH_DERIVATIVES:
-        w = [find_f_stab(with_derivative_changed(tm, {n: s * steps[n]}), model, 0, rel_tol=VERTEX_TOLERANCE)
-             .omega_stab_rad_s for s in (1.0, -1.0)]
-        fd[n] = (w[0] - w[1]) / (2 * steps[n])
-    _agree(g.gradient, fd, PITCH_DERIVATIVES)
+    _pylon_against_differences(identify(cases(prop, settings, "rigid", "unsteady")), PylonModel.from_toml(None),
+                               PITCH_DERIVATIVES)
 
 
 @pytest.fixture(scope="module", params=["rigid", "elastic"])

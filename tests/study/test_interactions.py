@@ -5,7 +5,6 @@ Sobol indices of the fitted surface against closed forms, and bad input."""
 
 import csv
 import json
-import math
 import shutil
 import subprocess
 import sys
@@ -256,6 +255,12 @@ def test_sobol_indices_of_a_known_surface():
     assert ind.ST == pytest.approx([84 / 231, 156 / 231], abs=0.02)
 
 
+def _made_up_table(plan, rows):
+    """What a screening table reads of a study's sensitivity table: the plan and a row per run."""
+    return SimpleNamespace(study=SimpleNamespace(plan=plan, name="morris", aero_model="unsteady"), failures={},
+                           statistics={}, row=lambda name, blades: rows[name])
+
+
 def test_the_screening_table_flags_interactions_and_splits_them():
     """A made-up study whose Δω_stab is 3 x_a + 2 x_b x_c [%] and V_F 150 + 5 x_a [m/s] (x on the unit
     cube of the ranges): b and c are flagged for Δω_stab only; with u = x − ½, 2 x_b x_c = u_b + u_c +
@@ -268,13 +273,7 @@ def test_the_screening_table_flags_interactions_and_splits_them():
     rows = {n: SimpleNamespace(d_omega_stab=(3 * x[0] + 2 * x[1] * x[2]) / 100,
                                result=SimpleNamespace(V_F_m_s=150 + 5 * x[0])) for n, x in zip(names, X)}
 
-    class Table:
-        study = SimpleNamespace(plan=plan, name="morris", aero_model="unsteady")
-        failures, statistics = {}, {}
-
-        def row(self, name, blades):
-            return rows[name]
-    t = ScreeningTable.from_sensitivity(Table())
+    t = ScreeningTable.from_sensitivity(_made_up_table(plan, rows))
     assert set(t.flagged["d_omega_stab_pct"]) == {"b", "c"} and t.flagged["V_F_m_s"] == ()
     assert "V_F_m_s" not in t.sobol
     # 2 x_b x_c = 2 (u_b + ½)(u_c + ½): linear parts 1·u_b, 1·u_c, product 2 u_b u_c
@@ -350,13 +349,7 @@ def test_too_few_runs_for_a_surface_leave_the_sobol_analysis_out():
     rows = {n: SimpleNamespace(d_omega_stab=(x[0] + 4 * x[1] * x[2] - 2 * x[2]) / 100,
                                result=SimpleNamespace(V_F_m_s=150.0 + x[0])) for n, x in zip(names, X)}
 
-    class Table:
-        study = SimpleNamespace(plan=plan, name="morris", aero_model="unsteady")
-        failures, statistics = {}, {}
-
-        def row(self, name, blades):
-            return rows[name]
-    t = ScreeningTable.from_sensitivity(Table())
+    t = ScreeningTable.from_sensitivity(_made_up_table(plan, rows))
     assert t.flagged["d_omega_stab_pct"]
     assert "too few for a surface" in str(t.sobol["d_omega_stab_pct"])
     assert "not_computed" in t.to_dict()["effects"]["d_omega_stab_pct"]["sobol"]
