@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .conventions import finite_or_none
 from .errors import InputError
 
 _ROW = {"y": 1, "z": 2, "m": 4, "n": 5}
@@ -152,3 +153,20 @@ def isotropy_errors(d: Derivatives) -> dict:
 def isotropy_error(d: Derivatives) -> np.ndarray:
     """Largest symmetry-pair disagreement at each operating point, (n_op,)."""
     return np.max(np.array(list(isotropy_errors(d).values())), axis=0)
+
+
+def derivatives_report(tm, band_hz: float | None = None) -> tuple[Derivatives, dict, np.ndarray]:
+    """``tmflutter derivatives``: the derivatives of ``tm`` over 0–``band_hz`` (default: the band it
+    was identified with; no higher than its highest frequency), their JSON form with the file's
+    configuration and self-checks, and the linear fit's miss per operating point (``fit_error``)."""
+    f_max = tm.frequency_hz[-1]
+    if band_hz is not None and band_hz > f_max:
+        raise InputError(f"--band {band_hz:g} Hz exceeds the highest identified frequency {f_max:g} Hz")
+    d = tm.derivatives(band_hz)
+    miss = fit_error(tm, d)
+    out = d.to_dict()
+    out.update({"propeller": tm.propeller, "variant": tm.variant, "blades": tm.blades, "aero_model": tm.aero_model,
+                "checks": {"linearity_error": tm.linearity_error.tolist(),
+                           "isotropy_error": [finite_or_none(v) for v in tm.isotropy_error],
+                           "fit_error": miss.tolist(), "fit_tolerance": FIT_TOLERANCE}})
+    return d, out, miss

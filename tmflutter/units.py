@@ -5,6 +5,10 @@ import math
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 DEG_TO_RAD = math.pi / 180.0
 HZ_TO_RAD_S = 2.0 * math.pi
+# The ISA sea level: the default operating point's air density and speed of sound, and the reference
+# density of the density ratios in Nastran's flutter summary.
+SEA_LEVEL_DENSITY_KG_M3 = 1.225
+SEA_LEVEL_SPEED_OF_SOUND_M_S = 340.3
 # Unit systems of imported and exported models (SPEC §12): the length [m] and mass [kg] of one unit
 # (the second in all); the slinch is the mass a pound-force accelerates by one inch per second².
 POUND_FORCE_N = 0.45359237 * 9.80665

@@ -342,3 +342,44 @@ def explanation(solve, derivatives_of, tm: TransferMatrix, reference: TransferMa
                contributions=split["contributions"], linear_change=split["linear_change"],
                residual=actual - split["linear_change"], h_gradient=base.entries)
     return out
+
+
+def explain_pylon(tm: TransferMatrix, model: PylonModel, reference: TransferMatrix | None = None, op: int = 0) -> dict:
+    """``tmflutter explain --model pylon``: ω_stab's gradient with the derivatives at operating point
+    ``op``, or — with a reference flown alike — the change against it split into their shares."""
+    for t in (tm, reference):
+        if t is not None and not 0 <= op < t.n_operating_points:
+            raise InputError(f"--op {op} is out of range: {t.label} holds {t.n_operating_points} operating points")
+    if reference is not None:
+        check_comparable(tm, reference, op)
+    return explanation(lambda t: pylon_gradient(t, model, op), lambda t, g: derivatives_at(t, g.airspeed_m_s, op),
+                       tm, reference)
+
+
+def explain_aircraft(tm: TransferMatrix, aircraft, reference: TransferMatrix | None = None) -> dict:
+    """``tmflutter explain --model aircraft``: V_F's gradient with the derivatives at the flutter
+    speed, or the change against a reference flown at the same airspeeds split into their shares."""
+    if reference is not None:
+        check_comparable(tm, reference)
+    return explanation(lambda t: aircraft_gradient(aircraft, t), lambda t, g: derivatives_at(t, g.airspeed_m_s),
+                       tm, reference)
+
+
+def explanation_lines(out: dict, what: str, reference_name: str | None = None) -> list[str]:
+    """The human form of an explanation: the value, then the gradient (largest share first) or the
+    change and the eight largest shares."""
+    symbol, unit = ("ω_stab", "rad/s") if out["model"] == "pylon" else ("V_F", "m/s")
+    lines = [f"{out['file']} on {what}: {symbol} = {out['value']:.6g} {unit} (critical root "
+             f"{out['frequency_hz']:.4g} Hz, derivatives at {out['airspeed_m_s']:.5g} m/s)"]
+    if "reference" not in out:
+        lines.append(f"{'derivative':<11}{'C':>14}{'∂/∂C [' + unit + ']':>18}")
+        for n, g in sorted(out["gradient"].items(), key=lambda kv: -abs(kv[1] * out["derivatives"][kv[0]])):
+            lines.append(f"{n:<11}{out['derivatives'][n]:14.6g}{g:18.6g}")
+        return lines
+    lines.append(f"against {reference_name or out['reference']} ({symbol} = {out['reference_value']:.6g} {unit}): "
+                 f"Δ{symbol} = {out['actual_change']:+.6g} {unit}, linear {out['linear_change']:+.6g}, residual "
+                 f"{out['residual']:+.3g}")
+    lines.append(f"{'derivative':<11}{'ΔC':>14}{'share [' + unit + ']':>16}")
+    for n, c in sorted(out["contributions"].items(), key=lambda kv: -abs(kv[1]))[:8]:
+        lines.append(f"{n:<11}{out['changes'][n]:14.6g}{c:16.6g}")
+    return lines

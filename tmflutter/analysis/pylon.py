@@ -255,3 +255,53 @@ def relative_change(value: float, reference: float) -> float:
     if not (math.isfinite(value) and math.isfinite(reference)) or reference == 0.0:
         return math.nan
     return (value - reference) / reference
+
+
+def pylon_point(tm: TransferMatrix, model: PylonModel, f_pitch_hz: float, f_yaw_hz: float, op: int = 0) -> dict:
+    """``tmflutter pylon --at``: the whirl modes at one support point (the mode list of
+    docs/conventions.md#mode-lists-in-json), refused where the p-k iteration did not converge."""
+    modes = pylon_modes(tm, model, np.array([f_pitch_hz]), np.array([f_yaw_hz]), op)
+    out = modes.to_dict((0,))
+    out.update({"f_pitch_hz": f_pitch_hz, "f_yaw_hz": f_yaw_hz, "airspeed_m_s": float(tm.airspeed_m_s[op])})
+    if not all(m["converged"] for m in out["modes"]):
+        raise InputError(f"the p-k iteration did not converge at f_pitch = {f_pitch_hz:g} Hz, f_yaw = {f_yaw_hz:g} Hz")
+    return out
+
+
+def point_lines(out: dict, tm: TransferMatrix, op: int = 0) -> list[str]:
+    """The human form of ``pylon_point``."""
+    lines = [f"{tm.label} at {tm.airspeed_m_s[op]:.4g} m/s on the pylon at f_pitch = {out['f_pitch_hz']:g} Hz, "
+             f"f_yaw = {out['f_yaw_hz']:g} Hz" + (" — STATIC DIVERGENCE" if out["static_divergence"] else "")]
+    lines += [f"  {m['label']:15s} {m['frequency_hz']:9.4f} Hz   damping ratio {m['damping_ratio']:+.5f}"
+              for m in out["modes"]]
+    return lines
+
+
+def map_result(tm: TransferMatrix, model: PylonModel, op: int = 0, reference: TransferMatrix | None = None,
+               name: str = "the file", reference_name: str = "the reference") -> tuple[StabilityMap, dict, list[str]]:
+    """``tmflutter pylon``: the stability map with its vertex, its JSON form (with Δω_stab against a
+    reference's vertex) and the warnings a reader needs (no vertex in the map's range)."""
+    smap = stability_map(tm, model, op)
+    out = dict(smap.to_dict(), airspeed_m_s=float(tm.airspeed_m_s[op]))
+    warnings = []
+    if not math.isfinite(smap.f_stab_hz):
+        warnings.append(f"{name} is stable on the whole diagonal {model.grid.f_min_hz:g}–{model.grid.f_max_hz:g} Hz "
+                        "(ω_stab below the map's range, or none)")
+    if reference is not None:
+        ref = find_f_stab(reference, model, op)
+        out["reference_omega_stab_rad_s"] = finite_or_none(ref.omega_stab_rad_s)
+        out["d_omega_stab"] = finite_or_none(relative_change(smap.omega_stab_rad_s, ref.omega_stab_rad_s))
+        if out["d_omega_stab"] is None:
+            warnings.append(f"no Δω_stab: a vertex lies outside the map's range ({reference_name} or {name})")
+    return smap, out, warnings
+
+
+def map_lines(smap: StabilityMap, out: dict, reference_name: str = "the reference") -> list[str]:
+    """The human form of ``map_result``."""
+    lines = []
+    if math.isfinite(smap.f_stab_hz):
+        lines.append(f"{smap.label}: ω_stab = {smap.omega_stab_rad_s:.4f} rad/s (f_stab = {smap.f_stab_hz:.4f} Hz), "
+                     f"critical mode: {smap.critical_whirl} whirl at {smap.critical_frequency_hz:.3f} Hz")
+    if out.get("d_omega_stab") is not None:
+        lines.append(f"Δω_stab against {reference_name}: {100 * out['d_omega_stab']:+.3f} %")
+    return lines

@@ -64,3 +64,51 @@ class Case:
     def at(self, operating_point: OperatingPoint) -> "Case":
         """The same configuration at another operating point."""
         return replace(self, operating_point=operating_point)
+
+
+def load_cases(propeller, variant: str = "nominal", variants=None, blades: str = "rigid",
+               aero_model: str = "quasi-steady", airspeeds_m_s=None, rotor_speed_rpm: float | None = None,
+               density_kg_m3: float | None = None, trim: str | None = None,
+               timestep_s: float | None = None) -> list[Case]:
+    """The cases of a propeller file (or shipped name) at the operating points asked for — what
+    ``tmflutter identify`` and the other commands build from their options.
+
+    Parameters
+    ----------
+    propeller : str or Path
+        Propeller TOML file, or a shipped propeller's name.
+    variant : str
+        Blade-parameter variant, from ``variants`` (default: ``variants.toml`` beside the file).
+    blades, aero_model : str
+    airspeeds_m_s : sequence of float, optional
+        Airspeeds [m/s], one operating point each (default: the reference airspeed).
+    rotor_speed_rpm : float, optional
+        Rotor speed [rpm] (default: the reference).
+    density_kg_m3 : float, optional
+        Air density [kg/m³] (default: the reference).
+    trim : str, optional
+        ``windmilling``, ``collective:DEG``, ``thrust:N`` or ``power:W`` (default: the file's).
+    timestep_s : float, optional
+        Simulation time step [s] of the blade model (default: the file's).
+    """
+    from ..units import rpm_to_rad_s
+    from .propeller import load_propeller, parse_trim
+    from .variants import find_variant, load_variants, variants_path
+    prop, settings = load_propeller(propeller)
+    variants_file = variants_path(propeller, variants)
+    if variants or variant != "nominal" or variants_file.exists():
+        if not variants_file.exists():
+            raise InputError(f"variants file {variants_file} does not exist")
+        prop = find_variant(load_variants(variants_file), variant).apply(prop, blades)
+    ref = prop.reference
+    rotor_speed = rpm_to_rad_s(rotor_speed_rpm) if rotor_speed_rpm is not None else ref.rotor_speed_rad_s
+    density = density_kg_m3 if density_kg_m3 is not None else ref.density_kg_m3
+    speeds = list(airspeeds_m_s or [ref.airspeed_m_s])
+    if len(set(speeds)) != len(speeds):
+        raise InputError("--airspeed lists an airspeed twice: each operating point once")
+    kind, target = parse_trim(trim) if trim is not None else (ref.trim, ref.trim_target)
+    ops = [OperatingPoint(airspeed_m_s=v, rotor_speed_rad_s=rotor_speed, density_kg_m3=density,
+                          speed_of_sound_m_s=ref.speed_of_sound_m_s, trim=kind, trim_target=target) for v in speeds]
+    if timestep_s is not None:
+        settings = replace(settings, **{"elastic_timestep_s" if blades == "elastic" else "timestep_s": timestep_s})
+    return [Case(prop, op, blades, aero_model, settings) for op in ops]

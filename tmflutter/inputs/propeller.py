@@ -22,7 +22,7 @@ from ..limits import (AIRSPEED_M_S, CHORD_M, DELTA3_DEG, DENSITY_KG_M3, FLAP_DAM
                       ROTOR_SPEED_RAD_S, SHAFT_POWER_W, SPEED_OF_SOUND_M_S, ALPHA_LIMIT_DEG, STIFFNESS_N_M2, THRUST_N, COLLECTIVE_RAD,
                       check_range, is_number)
 from ..io.shipped import locate
-from ..units import DEG_TO_RAD, rad_s_to_rpm, rpm_to_rad_s
+from ..units import DEG_TO_RAD, SEA_LEVEL_DENSITY_KG_M3, SEA_LEVEL_SPEED_OF_SOUND_M_S, rad_s_to_rpm, rpm_to_rad_s
 from .settings import IdentificationSettings, TrimSettings
 from .toml import TomlTable, check_finite, check_positive, name_errors_by_file
 
@@ -405,8 +405,8 @@ class OperatingPoint:
 
     airspeed_m_s: float
     rotor_speed_rad_s: float
-    density_kg_m3: float = 1.225
-    speed_of_sound_m_s: float = 340.3
+    density_kg_m3: float = SEA_LEVEL_DENSITY_KG_M3
+    speed_of_sound_m_s: float = SEA_LEVEL_SPEED_OF_SOUND_M_S
     trim: str = "windmilling"
     trim_target: float | None = None
 
@@ -457,8 +457,8 @@ class OperatingPoint:
         out = cls(
             airspeed_m_s=t.number("airspeed_m_s"),
             rotor_speed_rad_s=rpm_to_rad_s(t.number("rotor_speed_rpm")),
-            density_kg_m3=t.number("density_kg_m3", 1.225),
-            speed_of_sound_m_s=t.number("speed_of_sound_m_s", 340.3),
+            density_kg_m3=t.number("density_kg_m3", SEA_LEVEL_DENSITY_KG_M3),
+            speed_of_sound_m_s=t.number("speed_of_sound_m_s", SEA_LEVEL_SPEED_OF_SOUND_M_S),
             trim=kind, trim_target=target,
         )
         t.finish()

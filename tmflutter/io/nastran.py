@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..conventions import nastran_g
+from ..units import SEA_LEVEL_DENSITY_KG_M3
 from .files import write_text
 
 LINES_PER_PAGE = 50
@@ -46,6 +47,16 @@ def flutter_summary(points: list[dict], title: str = "") -> str:
 
 def write_flutter_summary(path: str | Path, points: list[dict], title: str = "") -> None:
     write_text(path, flutter_summary(points, title))
+
+
+def flutter_summary_points(sweep, mach: float, reference_chord_m: float,
+                           density_kg_m3: float | None = None) -> list[dict]:
+    """The f06 summary's blocks of a p-k sweep (``analysis.flutter``'s): one per tracked mode, its
+    roots at the sweep's airspeeds, the density (default: sea level's) as a ratio to sea level's."""
+    ratio = 1.0 if density_kg_m3 is None else density_kg_m3 / SEA_LEVEL_DENSITY_KG_M3
+    return [{"label": label, "mach": mach, "density_ratio": ratio,
+             "airspeed_m_s": sweep.airspeed_m_s, "p": sweep.p[:, j], "reference_chord_m": reference_chord_m}
+            for j, label in enumerate(sweep.labels)]
 
 
 # ---- bulk data ----------------------------------------------------------------------------------
@@ -127,3 +138,18 @@ def propeller_bulk_data(H0: np.ndarray, H1: np.ndarray, airspeed_m_s, grid: int,
         lines += dmig_cards(f"KP{k + 1}", -np.asarray(H0[k], float), grid)
         lines += dmig_cards(f"BP{k + 1}", B, grid)
     return lines
+
+
+def transfer_matrix_bulk_data(tm, grid: int, coord: int, origin=(0.0, 0.0, 0.0), gyroscopic: bool = False) -> tuple:
+    """``tmflutter export-nastran``: the bulk data of a transfer-matrix file's linear fit at hub grid
+    ``grid`` (``propeller_bulk_data``), one K2PP/B2PP pair per airspeed, the spinning rotor's
+    gyroscopic coupling added if ``gyroscopic``; returns (lines, derivatives)."""
+    from ..conventions import angular_momentum
+    from ..errors import InputError
+    if len(tm.airspeed_m_s) > 99:
+        raise InputError("the DMIG names KPk/BPk allow at most 99 airspeeds")
+    d = tm.derivatives()
+    h = float(angular_momentum(tm.rotation, tm.polar_inertia_kg_m2, tm.rotor_speed_rad_s[0])) if gyroscopic else None
+    if gyroscopic and len(set(np.round(tm.rotor_speed_rad_s, 9))) > 1:
+        raise InputError("--gyroscopic needs one rotor speed for all airspeeds of the file")
+    return propeller_bulk_data(d.H0, d.H1, tm.airspeed_m_s, grid, coord, origin, np.eye(3), h, tm.label), d

@@ -1,8 +1,11 @@
-"""The evaluation of one configuration of a study: derivatives and the pylon vertex at the
-reference operating point, the aircraft's flutter point over the identified airspeeds."""
+"""The evaluation of one configuration of a study — derivatives and the pylon vertex at the
+reference operating point, the aircraft's flutter point over the identified airspeeds — its cache
+key and the worker's job."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -18,6 +21,7 @@ from ..derivatives import PITCH_DERIVATIVES
 from ..inputs.pylon import PylonModel
 from ..transfer_matrix import TransferMatrix
 from ..units import DEG_TO_RAD
+from .fingerprint import EVALUATION_ENTRIES, code_fingerprint
 
 
 def _json_form(result) -> dict:
@@ -260,3 +264,46 @@ def evaluate_wingtip(tm: TransferMatrix, parameters: str, parameters_sha256: str
         sweep={"airspeed_m_s": speeds.tolist(), "labels": list(sweep.labels), "damping_ratio": zeta.tolist(),
                "frequency_hz": freq.tolist()})
     return result, {"aircraft": time.perf_counter() - t0}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """How one configuration is evaluated: the cache key, the worker function and its arguments,
+    the result type (its ``from_dict`` reads a cached entry back) and the modules the function's
+    code fingerprint covers."""
+
+    key: str
+    function: Callable
+    args: tuple
+    result_type: type
+    entries: tuple
+
+
+def evaluation_key(tm_digest: str, pylon_model: PylonModel, aircraft_digest: str, reference_index: int,
+                   speed_step_m_s: float, entries: tuple = EVALUATION_ENTRIES) -> str:
+    """Cache key of a configuration's evaluation: its transfer matrix's inputs, the models, the
+    reference operating point, the speed step and the code (of ``entries``)."""
+    payload = {"transfer_matrix": tm_digest, "pylon": asdict(pylon_model), "aircraft": aircraft_digest,
+               "reference_index": reference_index, "speed_step_m_s": speed_step_m_s,
+               "code": code_fingerprint(entries)}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=float).encode()).hexdigest()
+
+
+def run_evaluation(function, args: tuple, entries: tuple) -> tuple:
+    """The worker's job for a configuration: ``function(*args)`` — a result and the time of each
+    stage [s] — with the fingerprint of the worker's code of ``entries`` (a cluster may run another
+    version than the one that computed the cache key)."""
+    result, times = function(*args)
+    return result, times, code_fingerprint(entries)
+
+
+def standard_evaluation(study: "Study", inputs: "StudyInputs", tm: TransferMatrix) -> Evaluation:
+    """A configuration's derivatives and pylon vertex at the reference operating point and (where
+    the study has an aircraft) its flutter point over the identified airspeeds
+    (``evaluate_configuration``)."""
+    aircraft = inputs.aircraft if study.aircraft else None
+    key = evaluation_key(tm.inputs_sha256, inputs.pylon, inputs.aircraft_sha256 if study.aircraft else "none",
+                         study.reference_index, study.speed_step_m_s)
+    return Evaluation(key, evaluate_configuration,
+                      (tm, inputs.pylon, aircraft, study.reference_index, study.speed_step_m_s),
+                      ConfigurationResult, EVALUATION_ENTRIES)

@@ -3,16 +3,16 @@ blade of its blade model, the antisymmetry check of the ± pairs, CSV and JSON f
 
 from __future__ import annotations
 
-import csv
 import math
-from io import StringIO
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
-from ..conventions import finite_or_none
+from ..conventions import BLADE_MODELS, finite_or_none
 from ..derivatives import PITCH_DERIVATIVES
 from ..analysis.pylon import relative_change
 from .definition import Configuration, Study
 from .evaluate import ConfigurationResult
+from .outputs import Chart, ReportParts, csv_text, fmt
 
 # The derivatives drawn in derivatives.png, in the order of the issue.
 CHART_DERIVATIVES = ("Cm_q", "Cy_theta", "Cz_theta", "Cm_theta", "Cn_theta", "Cz_q")
@@ -60,16 +60,19 @@ class AntisymmetryFlag:
 class SensitivityTable:
     """The study's results, one row per configuration (nominal rows included, with zero Δs).
 
-    ``failures`` maps a configuration name to the reason it has no result.
+    ``failures`` maps a configuration name to the reason it has no result; ``inputs`` (the study's
+    ``StudyInputs``, optional) lets the report split each change into the derivatives' shares.
     """
 
     study: Study
     rows: tuple
     failures: dict = field(default_factory=dict)
     statistics: dict = field(default_factory=dict)
+    inputs: object = None
 
     @classmethod
-    def from_results(cls, study: Study, results: dict, failures: dict, statistics: dict | None = None):
+    def from_results(cls, study: Study, results: dict, failures: dict, statistics: dict | None = None,
+                     inputs=None):
         rows = []
         for config in study.configurations:
             res = results.get(config)
@@ -89,7 +92,7 @@ class SensitivityTable:
                   else math.nan for n in PITCH_DERIVATIVES}
             rows.append(SensitivityRow(res, dw, dv, dd, bound))
         ordered = {c.name: failures[c.name] for c in study.configurations if c.name in failures}
-        return cls(study, tuple(rows), ordered, dict(statistics or {}))
+        return cls(study, tuple(rows), ordered, dict(statistics or {}), inputs)
 
     def row(self, variant: str, blades: str) -> SensitivityRow:
         for r in self.rows:
@@ -134,25 +137,17 @@ class SensitivityTable:
                    + ("critical_whirl", "flutter_frequency_hz", "flutter_mode", "V_max_m_s", "collective_deg",
                       "linearity_error", "isotropy_error", "status"))
 
-    def to_csv(self) -> str:
+    def csv_rows(self) -> list[dict]:
         """SPEC §8 columns (then the critical modes, the self-checks and a status), one row per
-        configuration in study order; empty cells where a value does not exist (no vertex; no
-        flutter up to ``V_max_m_s``; a failed configuration, whose status says why)."""
-        def cell(x):
-            if x is None:
-                return ""
-            if isinstance(x, float):
-                return "" if not math.isfinite(x) else repr(x)
-            return str(x)
-        buffer = StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow(self.CSV_COLUMNS)
+        configuration in study order; no value where one does not exist (no vertex; no flutter up
+        to ``V_max_m_s``; a failed configuration, whose status says why)."""
         by_config = {r.configuration: r for r in self.rows}
+        out = []
         for config in self.study.configurations:
             r = by_config.get(config)
             if r is None:
                 why = self.failures.get(config.name, "no result")
-                writer.writerow([config.variant, config.blades] + [""] * (len(self.CSV_COLUMNS) - 3) + [f"failed: {why}"])
+                out.append({"variant": config.variant, "blades": config.blades, "status": f"failed: {why}"})
                 continue
             res = r.result
             values = [res.variant, res.blades, res.omega_stab_rad_s, r.d_omega_stab, res.V_F_m_s, r.dV_F_m_s]
@@ -160,8 +155,12 @@ class SensitivityTable:
             values += [r.d_derivatives[n] for n in PITCH_DERIVATIVES]
             values += [res.critical_whirl, res.flutter_frequency_hz, res.flutter_mode, res.V_max_m_s, res.collective_deg,
                        res.linearity_error, res.isotropy_error, "ok"]
-            writer.writerow([cell(v) for v in values])
-        return buffer.getvalue()
+            out.append(dict(zip(self.CSV_COLUMNS, values)))
+        return out
+
+    def to_csv(self) -> str:
+        """``sensitivity.csv``'s text."""
+        return csv_text(self.CSV_COLUMNS, self.csv_rows())
 
     def to_dict(self) -> dict:
         return {"study": self.study.name, "aero_model": self.study.aero_model,
@@ -184,3 +183,96 @@ class SensitivityTable:
     def plot_aircraft(self, ax=None):
         from ..present.plots import plot_sensitivity_bars
         return plot_sensitivity_bars(self, "aircraft", ax=ax)
+
+    # ---- the output scaffold's parts (study.outputs) ---------------------------------------
+    json_name = "sensitivity.json"
+
+    def csv_tables(self) -> dict:
+        return {"sensitivity.csv": (self.CSV_COLUMNS, self.csv_rows())}
+
+    def results(self) -> dict:
+        return {r.configuration.name: r.result for r in self.rows}
+
+    def charts(self, out_dir: Path) -> list[Chart]:
+        return [Chart("pylon.png", "Δω_stab", self.plot_pylon), Chart("aircraft.png", "ΔV_F", self.plot_aircraft),
+                Chart("derivatives.png", "derivatives", self.plot_derivatives)]
+
+    def report(self, context: dict, out_dir: Path) -> ReportParts:
+        """The blade-parameter study's report: settings, the nominals, the changes, the ± pairs'
+        linearity and (with the inputs) the changes split into the derivatives' shares."""
+        s = self.study
+        trim = "the propeller file's" if s.trim is None else ":".join(str(x) for x in s.trim if x is not None)
+        intro = [f"Aerodynamics: **{s.aero_model}**; trim: {trim}; operating points at "
+                 f"{', '.join(f'{f:g}' for f in s.airspeed_factors)} × V_ref = {context.get('airspeeds', '')} m/s; "
+                 f"pylon model and derivatives at {s.reference_factor:g} × V_ref; aircraft p-k sweep over the "
+                 f"identified range in {s.speed_step_m_s:g} m/s steps.", ""]
+        for blades, overrides in s.settings_overrides.items():
+            shown = ", ".join(f"{k} = {v:g}" if isinstance(v, (int, float)) else f"{k} = {v}"
+                              for k, v in overrides.items())
+            intro += [f"Identification settings for {blades} blades: {shown}.", ""]
+        intro += ["Δω_stab = (ω_stab − ω_stab,nominal)/ω_stab,nominal, positive = less stable; ΔV_F = V_F − "
+                  "V_F,nominal, negative = less stable; derivative changes (C − C_nominal)/C_nominal (positive: the "
+                  "derivative grew in its nominal sign's direction; below −100 % it changed sign; n/a: the nominal is "
+                  "zero to rounding), each against the nominal blade of the same blade model. `sensitivity.csv` "
+                  "holds the same changes as fractions.", ""]
+        for blades in BLADE_MODELS:
+            try:
+                ref = self.row("nominal", blades).result
+            except KeyError:
+                continue
+            flutter = (f"V_F = {ref.V_F_m_s:.2f} m/s at {ref.flutter_frequency_hz:.3f} Hz ({ref.flutter_mode})"
+                       if math.isfinite(ref.V_F_m_s) else f"no flutter up to {ref.V_max_m_s:.1f} m/s (no ΔV_F)")
+            intro.append(f"- nominal {blades}: ω_stab = {fmt(ref.omega_stab_rad_s, '.4f')} rad/s "
+                         f"({ref.critical_whirl or '—'} whirl), {flutter}")
+        intro += ["", "V_F “> V” means no flutter up to the highest identified airspeed V (ΔV_F then gives a lower "
+                  "bound, a hatched bar in the chart; “< Δ” an upper bound where the nominal has no flutter in range). "
+                  "Missing bars are marked n/a."]
+        sections = [("Linearity of the ± pairs", self._linearity_lines())]
+        if self.inputs is not None:
+            from .explain import decomposition_lines
+            sections.append(("Why: the changes split into the derivatives' shares",
+                             decomposition_lines(self, self.inputs, Path(out_dir) / "transfer_matrices")))
+        return ReportParts(f"Whirl-flutter sensitivity study `{s.name}` — {context.get('propeller', '')}",
+                           tuple(intro), tuple(self._result_lines()), tuple(sections))
+
+    def _result_lines(self) -> list[str]:
+        lines = ["| variant | blades | ω_stab [rad/s] | Δω_stab [%] | V_F [m/s] | ΔV_F [m/s] | "
+                 + " | ".join(f"Δ{n} [%]" for n in CHART_DERIVATIVES) + " |",
+                 "|---|---|---:|---:|---:|---:|" + "---:|" * len(CHART_DERIVATIVES)]
+        for r in self.rows:
+            res = r.result
+            v_f, dv_f = fmt(res.V_F_m_s, '.2f'), fmt(r.dV_F_m_s, '+.2f')
+            if not math.isfinite(res.V_F_m_s):
+                v_f = f"> {res.V_max_m_s:.1f}"
+                dv_f = f"> {r.dV_F_bound_m_s:+.2f}" if math.isfinite(r.dV_F_bound_m_s) else "—"
+            elif math.isfinite(r.dV_F_bound_m_s):  # the nominal has no flutter in range
+                dv_f = f"< {r.dV_F_bound_m_s:+.2f}"
+            lines.append(f"| {res.variant} | {res.blades} | {fmt(res.omega_stab_rad_s, '.4f')} | "
+                         f"{fmt(r.d_omega_stab, '+.3f', 100)} | {v_f} | {dv_f} | "
+                         + " | ".join(fmt(r.d_derivatives[n], "+.2f", 100) if math.isfinite(r.d_derivatives[n])
+                                      else "n/a" for n in CHART_DERIVATIVES) + " |")
+        return lines
+
+    def _linearity_lines(self) -> list[str]:
+        flags = self.antisymmetry_flags()
+        if not flags:
+            return ["Every ± pair changes every quantity roughly antisymmetrically."]
+        lines = [f"Pairs whose changes are not roughly opposite (|Δ+ + Δ−| > {ANTISYMMETRY_LIMIT:g} × max |Δ|, above "
+                 "the noise floor): the response to that parameter is not linear over the variant's range.", "",
+                 "| parameter | blades | quantity | Δ+ | Δ− | asymmetry |", "|---|---|---|---:|---:|---:|"]
+        for f in flags:
+            lines.append(f"| {f.parameter} | {f.blades} | {f.quantity} | {f.plus:+.4g} | {f.minus:+.4g} | "
+                         f"{f.asymmetry:.2f} |")
+        return lines
+
+    def summary_lines(self) -> list[str]:
+        lines = []
+        for r in self.rows:
+            res = r.result
+            if math.isfinite(res.V_F_m_s):
+                flutter = f"V_F {res.V_F_m_s:8.2f} m/s ({r.dV_F_m_s:+7.2f} m/s)"
+            else:
+                flutter = f"V_F > {res.V_max_m_s:.1f} m/s (no flutter in range)"
+            lines.append(f"  {res.variant:16s} {res.blades:8s} ω_stab {res.omega_stab_rad_s:8.4f} rad/s "
+                         f"({100 * r.d_omega_stab:+7.3f} %)   {flutter}")
+        return lines

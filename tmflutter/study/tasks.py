@@ -1,26 +1,21 @@
-"""The study's units of work and their cache keys: one identification per (configuration,
-operating point), one evaluation per configuration.  Each key is the digest of the task's inputs
-and of the code that computes it (``fingerprint``); the worker functions return the fingerprint of
-the code they ran, so that a cluster on other code cannot fill this code's cache."""
+"""The study's identifications and their cache keys: one per (configuration, operating point).  Each
+key is the digest of the task's inputs and of the code that computes it (``fingerprint``); the
+worker function returns the fingerprint of the code it ran, so that a cluster on other code cannot
+fill this code's cache.  (An evaluation's key and worker function: ``study.evaluate``.)"""
 
 from __future__ import annotations
 
 import hashlib
-import json
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 
-from ..aircraft_model import AircraftModel
 from ..errors import InputError
 from ..identify import identify, inputs_digest
 from ..inputs.case import Case
-from ..inputs.pylon import PylonModel
 from ..inputs.variants import find_variant
 from ..transfer_matrix import TransferMatrix
 from .definition import Configuration, Study, StudyInputs
-from .evaluate import ConfigurationResult, WingtipResult, evaluate_configuration, evaluate_wingtip
-from .flap import apply_hub
-from .fingerprint import EVALUATION_ENTRIES, IDENTIFICATION_ENTRIES, code_fingerprint
+from .fingerprint import IDENTIFICATION_ENTRIES, code_fingerprint
 
 
 def _digest(*parts: str) -> str:
@@ -50,20 +45,16 @@ class IdentificationTask:
         return 10.0 if self.configuration.blades == "elastic" else 1.0
 
 
-def study_tasks(study: Study, inputs: StudyInputs) -> tuple[dict, dict]:
-    """The identification tasks of each configuration of ``study`` (one per operating point), and
-    the configurations whose case cannot be made (name → why, e.g. elastic blades of a propeller
-    without stiffness data): those fail on their own, the others run."""
+def study_tasks(study: Study, inputs: StudyInputs, kind) -> tuple[dict, dict]:
+    """The identification tasks of each configuration of ``study`` (one per operating point, made by
+    its ``kind``), and the configurations whose case cannot be made (name → why, e.g. elastic
+    blades of a propeller without stiffness data): those fail on their own, the others run."""
     tasks, failures = {}, {}
     for config in study.configurations:
         prop = find_variant(inputs.variants, config.variant).apply(inputs.propeller, config.blades)
         settings = study.settings(inputs.settings, config.blades)
         try:
-            if config.hub is not None:
-                prop = apply_hub(prop, config.hub, settings)
-            tasks[config] = [IdentificationTask(config, Case(prop, op, config.blades, study.aero_model_of(config),
-                                                             settings))
-                             for op in study.operating_points(prop, config)]
+            tasks[config] = [IdentificationTask(config, case) for case in kind.cases(study, prop, settings, config)]
         except InputError as exc:
             tasks[config] = []
             failures[config.name] = f"identification: {exc}"
@@ -106,34 +97,6 @@ def run_identification(task: IdentificationTask) -> tuple[TransferMatrix, float,
     return tm, time.perf_counter() - t0, code_fingerprint(IDENTIFICATION_ENTRIES)
 
 
-def evaluation_key(tm_digest: str, pylon_model: PylonModel, aircraft_digest: str, reference_index: int,
-                   speed_step_m_s: float) -> str:
-    """Cache key of a configuration's evaluation: its transfer matrix's inputs, the models, the
-    reference operating point, the speed step and the code."""
-    payload = {"transfer_matrix": tm_digest, "pylon": asdict(pylon_model), "aircraft": aircraft_digest,
-               "reference_index": reference_index, "speed_step_m_s": speed_step_m_s,
-               "code": code_fingerprint(EVALUATION_ENTRIES)}
-    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=float).encode()).hexdigest()
-
-
-def run_evaluation(tm: TransferMatrix, pylon_model: PylonModel, aircraft_model: AircraftModel | None, reference_index: int,
-                   speed_step_m_s: float) -> tuple[ConfigurationResult, dict, str]:
-    """The worker's job for a configuration: ``evaluate_configuration`` with the worker's code
-    fingerprint."""
-    result, times = evaluate_configuration(tm, pylon_model, aircraft_model, reference_index, speed_step_m_s)
-    return result, times, code_fingerprint(EVALUATION_ENTRIES)
-
-
-def expected_fingerprints() -> dict[str, str]:
-    """This process's code fingerprint of each kind of task."""
-    return {"identify": code_fingerprint(IDENTIFICATION_ENTRIES), "evaluate": code_fingerprint(EVALUATION_ENTRIES)}
-
-
-def run_wingtip_evaluation(tm: TransferMatrix, parameters: str, parameters_sha256: str, scale: float,
-                           rpm_fraction: float, rotor: tuple, offset_deg: float | None, cruise_m_s: float,
-                           collective_airspeed_m_s: float, speed_step_m_s: float) -> tuple[WingtipResult, dict, str]:
-    """The worker's job for a configuration of the wingtip study: ``evaluate_wingtip`` with the
-    worker's code fingerprint."""
-    result, times = evaluate_wingtip(tm, parameters, parameters_sha256, scale, rpm_fraction, rotor, offset_deg,
-                                     cruise_m_s, collective_airspeed_m_s, speed_step_m_s)
-    return result, times, code_fingerprint(EVALUATION_ENTRIES)
+def identification_fingerprint() -> str:
+    """This process's code fingerprint of an identification."""
+    return code_fingerprint(IDENTIFICATION_ENTRIES)

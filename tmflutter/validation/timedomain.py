@@ -26,7 +26,7 @@ from ..inputs.settings import IdentificationSettings
 from ..model import aero
 from ..model.kernels import run_free_loop
 from ..model.mjmodel import CARRIER_JOINTS, build_model, describe_model, mujoco_warnings, rotor_joints
-from ..conventions import is_unsteady
+from ..conventions import finite_or_none, is_unsteady
 from ..model.inflow import set_inflow
 from ..model.simulate import check_run, disc_bodies, mujoco_step_addresses
 from ..model.trim import TrimResult, trim_rotor
@@ -329,6 +329,22 @@ class ValidationSweep:
     omega_stab_tm_rad_s: float = math.nan
     omega_stab_time_domain_rad_s: float = math.nan
 
+    def to_dict(self) -> dict:
+        return {"f_hz": self.f_hz.tolist(), "time_domain_damping_ratio": self.time_domain.tolist(),
+                "tm_damping_ratio": self.tm.tolist(), "time_domain_frequency_hz": self.time_domain_frequency_hz.tolist(),
+                "tm_frequency_hz": self.tm_frequency_hz.tolist(),
+                "omega_stab_tm_rad_s": finite_or_none(self.omega_stab_tm_rad_s),
+                "omega_stab_time_domain_rad_s": finite_or_none(self.omega_stab_time_domain_rad_s)}
+
+    def lines(self) -> list[str]:
+        """The least damping ratio of each method along the diagonal, and the two ω_stab."""
+        lines = [f"{self.label}: least damping ratio on the diagonal", f"{'f [Hz]':>8s} {'time domain':>12s} {'TM':>10s}"]
+        lines += [f"{f:8.3f} {a:+12.5f} {b:+10.5f}"
+                  for f, a, b in zip(self.f_hz, self.time_domain.min(axis=1), self.tm.min(axis=1))]
+        lines.append(f"ω_stab: TM {self.omega_stab_tm_rad_s:.3f} rad/s, time domain "
+                     f"{self.omega_stab_time_domain_rad_s:.3f} rad/s")
+        return lines
+
     def plot(self, ax=None):
         from ..present.plots import plot_validation_sweep
         return plot_validation_sweep(self, ax=ax)
@@ -395,3 +411,34 @@ def validation_sweep(case: Case, pylon: PylonModel, tm, f_hz, transient: Transie
             omega_td = HZ_TO_RAD_S * f_b
     label = f"{case.label} at {case.operating_point.airspeed_m_s:.4g} m/s on the pylon"
     return ValidationSweep(f_hz, td, tm_z, td_f, tm_f, td_w, tm_w, label, omega_tm, omega_td)
+
+
+@dataclass(frozen=True)
+class TimeDomainComparison:
+    """The whirl modes of a transient on the pylon next to the transfer-matrix prediction at the same
+    support point (``pylon --at``'s mode list)."""
+
+    modes: TransientModes
+    prediction: dict
+    f_pitch_hz: float
+    f_yaw_hz: float
+
+    def to_dict(self) -> dict:
+        return dict(self.modes.to_dict(), tm_prediction=self.prediction)
+
+    def lines(self) -> list[str]:
+        lines = [f"{self.modes.transient.label} on the pylon at f_pitch = {self.f_pitch_hz:g} Hz, f_yaw = "
+                 f"{self.f_yaw_hz:g} Hz (fit residual {self.modes.fit.residual:.1e})",
+                 f"  {'mode':16s} {'time domain':>22s} {'TM (pylon --at)':>24s}"]
+        for m, p in zip(self.modes.to_dict()["modes"], self.prediction["modes"]):
+            lines.append(f"  {m['label']:16s} {m['frequency_hz']:8.4f} Hz ζ {m['damping_ratio']:+.5f}   "
+                         f"{p['frequency_hz']:8.4f} Hz ζ {p['damping_ratio']:+.5f} ({p['label']})")
+        return lines
+
+
+def time_domain_comparison(case: Case, pylon: PylonModel, tm, f_pitch_hz: float, f_yaw_hz: float,
+                           transient: TransientSettings | None = None) -> TimeDomainComparison:
+    """The transient's whirl modes at one support point and the TM prediction of ``tm`` there."""
+    modes = time_domain_modes(case, pylon, f_pitch_hz, f_yaw_hz, transient)
+    prediction = pylon_modes(tm, pylon, np.array([f_pitch_hz]), np.array([f_yaw_hz]), 0).to_dict((0,))
+    return TimeDomainComparison(modes, prediction, f_pitch_hz, f_yaw_hz)

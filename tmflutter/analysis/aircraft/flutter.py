@@ -13,6 +13,7 @@ from ...aircraft_model import AircraftModel
 from ...conventions import DAMPING_CONVENTIONS, angular_momentum, finite_or_none, nastran_g, whirl_sense
 from ...errors import InputError
 from ...transfer_matrix import TransferMatrix
+from ...units import SEA_LEVEL_DENSITY_KG_M3
 from ..flutter import AerodynamicLoads, FlutterSweep, FrequencyTable, ReducedFrequencyTable, pk_sweep, pk_sweep_refined
 
 
@@ -126,6 +127,37 @@ class AircraftFlutter:
         from ...present.plots import plot_vg
         return plot_vg(self, axes=axes, damping=damping)
 
+    def warnings(self, model: AircraftModel) -> list[str]:
+        """What a reader of the sweep must know: modes that share a root (the tracking lost one),
+        evaluations beyond the tabulated reduced frequencies (``start_warning``: modes unstable
+        from the start)."""
+        out = [f"modes '{a}' and '{b}' share one root at {f_hz:.4g} Hz in the sweep (the tracking lost one of them: "
+               "its own root is not analysed)" for a, b, f_hz in self.sweep.shared_roots()]
+        clamped = int(self.sweep.clamped.sum())
+        if clamped:
+            out.append(f"{clamped} evaluations above the highest tabulated reduced frequency {model.k_red[-1]:g} held "
+                       "its value (the highest modes at the lowest speeds)")
+        return out
+
+    def start_warning(self) -> str | None:
+        """The modes unstable already at the lowest airspeed of the sweep (their flutter speed lies at or
+        below it), or None."""
+        early = self.sweep.unstable_at_start()
+        if not early:
+            return None
+        return (f"{', '.join(early)} already unstable at the lowest airspeed {self.sweep.airspeed_m_s[0]:g} m/s: "
+                "its flutter speed lies at or below it (start the sweep lower)")
+
+    def summary(self, model: AircraftModel) -> str:
+        """One line: the flutter point with its mode and whirl, or the range without flutter."""
+        who = f"{model.name} with {self.propeller or 'no propellers'}"
+        if not math.isfinite(self.V_F_m_s):
+            V = self.sweep.airspeed_m_s
+            return f"{who}: no flutter onset between {V[0]:g} and {V[-1]:g} m/s"
+        whirl = ", ".join(f"{hub} {w or 'still'}" for hub, w in zip(model.hub_names, self.critical_whirl))
+        return (f"{who}: V_F = {self.V_F_m_s:.2f} m/s, {self.flutter_frequency_hz:.3f} Hz, critical mode: "
+                f"{self.critical_label} (whirl: {whirl})")
+
 
 @dataclass(frozen=True)
 class AircraftProblem:
@@ -146,7 +178,7 @@ class AircraftProblem:
     def build(cls, model: AircraftModel, tm: TransferMatrix | None = None, density_kg_m3: float | None = None,
               allow_extrapolation: bool = False) -> "AircraftProblem":
         if density_kg_m3 is None:
-            density_kg_m3 = float(tm.density_kg_m3[0]) if tm is not None else 1.225
+            density_kg_m3 = float(tm.density_kg_m3[0]) if tm is not None else SEA_LEVEL_DENSITY_KG_M3
         coupling = PropellerCoupling(model, tm, allow_extrapolation) if tm is not None else None
         elastic = ~np.asarray(model.rigid)
         omega = model.omega_rad_s
