@@ -21,8 +21,9 @@ from tmflutter.identify import identify, inputs_digest
 from tmflutter.inputs.case import Case
 from tmflutter.study.definition import Configuration, Study
 from tmflutter.study.evaluate import ConfigurationResult
-from tmflutter.study.report import report, write_outputs
-from tmflutter.study.run import run_study
+from tmflutter.study.kinds.sensitivity import paper_study, quick_study
+from tmflutter.study.outputs import render_report, write_outputs
+from tmflutter.study.run import plan_study, run_study
 from tmflutter.study.table import SensitivityTable
 from tmflutter.study.tasks import IdentificationTask
 from tmflutter.transfer_matrix import combine_operating_points
@@ -43,6 +44,11 @@ def _result(variant, blades, omega, V_F, scale=1.0, V_max=170.4):
             "Cm_q": -0.09, "Cn_q": 0.016}
     return ConfigurationResult(variant, blades, omega, "backward", V_F, 4.0, "mode", V_max,
                                {k: v * scale for k, v in base.items()}, 30.0, 1e-3, 1e-6, "x")
+
+
+def report(table, context) -> str:
+    """The report.md text of a table made up by hand."""
+    return render_report(table, context, [], Path("."))
 
 
 def _table(results):
@@ -118,17 +124,18 @@ def test_csv_has_the_spec_columns_and_round_trips():
 
 
 def test_studies(variants):
-    paper = Study.named("paper", variants)
+    from tmflutter.study.registry import kind_named
+    paper = paper_study(variants)
     blades = [c.blades for c in paper.configurations]
-    # SPEC §5 and the geometric sweep's two rows (issue 18)
+    # the variants of docs/models.md#blade-parameter-variants and the geometric sweep's two rows
     assert blades.count("rigid") == 17 and blades.count("elastic") == 23
     assert paper.airspeed_factors == (0.25, 0.5, 0.75, 1.0, 1.2) and paper.reference_index == 3
-    quick = Study.named("quick", variants)
+    quick = quick_study(variants)
     assert set(quick.configurations) < set(paper.configurations) and quick.settings_overrides
     with pytest.raises(InputError, match="unknown study"):
-        Study.named("full", variants)
+        kind_named("full")
     with pytest.raises(InputError, match="nominal rigid blade"):
-        Study("x", (Configuration("CMa_const_plus", "rigid"),))
+        plan_study(Study("x", (Configuration("CMa_const_plus", "rigid"),)), tiny_inputs())
     with pytest.raises(InputError, match="reference airspeed factor"):
         Study("x", (Configuration("nominal", "rigid"),), airspeed_factors=(0.5, 1.2))
 
@@ -153,7 +160,7 @@ def test_cache_key_follows_every_input(g5, variants):
 
 def test_evaluation_key_follows_every_input():
     from tmflutter.inputs.pylon import PylonModel
-    from tmflutter.study.tasks import evaluation_key
+    from tmflutter.study.evaluate import evaluation_key
     base = ("a" * 64, PylonModel(), "b" * 64, 3, 1.0)
     key = evaluation_key(*base)
     assert evaluation_key(*base) == key
@@ -192,7 +199,7 @@ def test_tiny_study_results_and_outputs(tiny_serial, g5):
     nominal = table.row("nominal", "rigid").result
     assert nominal.omega_stab_rad_s == find_f_stab(tm, PylonModel.from_toml(PYLON), 1).omega_stab_rad_s
     assert nominal.derivatives["Cz_theta"] == tm.derivatives().values["Cz_theta"][1]
-    # against the issue-4/5 references at full settings: coarse settings move ω_stab < 0.1 %, V_F < 0.5 m/s
+    # against the full settings' values (docs/results.md): coarse settings move ω_stab < 0.1 %, V_F < 0.5 m/s
     assert nominal.omega_stab_rad_s == pytest.approx(56.174, rel=1e-3)
     assert nominal.V_F_m_s == pytest.approx(142.70, abs=0.5)
     # CMa only moves the section moment: the lift derivatives stay, the pitching moment follows
@@ -348,8 +355,8 @@ def test_quick_study_from_the_readme_command(quick_study_dir):
     assert len(rows) == 1 + 7
     cells = {(r[0], r[1]): dict(zip(rows[0], r)) for r in rows[1:]}
     nominal = cells[("nominal", "rigid")]
-    assert float(nominal["omega_stab_rad_s"]) == pytest.approx(56.174, rel=1e-3)  # issue 4, full settings
-    assert float(nominal["V_F_m_s"]) == pytest.approx(142.70, abs=0.5)             # issue 5
+    assert float(nominal["omega_stab_rad_s"]) == pytest.approx(56.174, rel=1e-3)  # full settings, docs/results.md
+    assert float(nominal["V_F_m_s"]) == pytest.approx(142.70, abs=0.5)
     # a small constant change of CMa moves the rigid rotor's vertex antisymmetrically
     up, down = (float(cells[(f"CMa_const_{s}", "rigid")]["d_omega_stab"]) for s in ("plus", "minus"))
     assert up * down < 0 and abs(up + down) < 0.05 * abs(up)

@@ -2,9 +2,8 @@
 not minutes) for the study's tests — also run in child processes that the tests kill."""
 
 from tmflutter.study.definition import Configuration, Study, StudyInputs
-from tmflutter.study.run import run_study
+from tmflutter.study.run import plan_study, run_study
 from tmflutter.study.table import SensitivityTable
-from tmflutter.study.tasks import study_tasks
 
 from support import AIRCRAFT_MODEL as AIRCRAFT
 from support import G5, ROOT, VARIANTS
@@ -25,7 +24,7 @@ def tiny_inputs() -> StudyInputs:
 
 def tiny_tasks():
     """The tiny study's identification tasks, per configuration (as run_study makes them)."""
-    return list(study_tasks(tiny_study(), tiny_inputs())[0].items())
+    return list(plan_study(tiny_study(), tiny_inputs()).tasks.items())
 
 
 def run_tiny(out, jobs=1, scheduler=None, on_identified=None) -> SensitivityTable:
