@@ -27,7 +27,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..inputs.case import check_blade_model
-from ..inputs.propeller import Propeller
+from ..inputs.propeller import BladeElastic, Propeller
 from ..inputs.settings import IdentificationSettings
 from . import aero
 
@@ -307,6 +307,20 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
     links has (it makes the windmilling G5 on a soft gimbal diverge within a second).
     """
     settings = settings or IdentificationSettings()
+    _check_model_inputs(prop, blades, settings, locked_hub)
+    elastic = prop.blade.elastic if blades == "elastic" else None
+    chain = _blade_chain(prop, elastic)
+    bodies, table, radii, blade_index = _section_table(prop, collective_rad, chain)
+    return ModelDescription(
+        mjcf=_mjcf(prop, collective_rad, blades, settings, chain, locked_hub), section_bodies=bodies,
+        section_table=table, section_radius_m=radii, section_blade=blade_index, collective_rad=collective_rad,
+        blades=blades, rotor_radius_m=prop.radius_m)
+
+
+def _check_model_inputs(prop: Propeller, blades: str, settings: IdentificationSettings,
+                       locked_hub: tuple[float, ...] | None) -> None:
+    """Refuse a model that cannot be built: a hub lock with the wrong number of angles, a blade model
+    the propeller has no data for, an elastic time step its hinge springs cannot hold."""
     if locked_hub is not None:
         expected = prop.n_blades if prop.hub.flapping else 0
         if len(locked_hub) != expected:
@@ -317,12 +331,76 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
     if elastic is not None and dt > 2.0 * elastic.damping_time_s * (1 + 1e-9):
         raise InputError(f"elastic time step {dt:g} s exceeds twice the blade damping time "
                          f"{elastic.damping_time_s:g} s: the blade hinge springs would go unstable")
-    arm = settings.carrier_armature
-    strips = blade_strips(prop)
-    e_c, e_n = section_vectors(prop.spin_sign, strips["twist"])
-    r_root, radius = prop.blade.root_radius_m, prop.radius_m
-    aero_offset = sweep_offset(prop, strips["r"])  # the sections' aerodynamic points, off the pitch axis
 
+
+@dataclass(frozen=True)
+class _BladeChain:
+    """What every blade's chain of bodies shares: one body for rigid blades, a segment per hinge
+    station for elastic ones (``elastic``: the blade's elastic data, None for rigid blades)."""
+
+    elastic: BladeElastic | None
+    edges: np.ndarray  # (n_seg + 1,) segment edges [m]
+    roots: np.ndarray  # (n_seg + 1, 3) the edges on the blade's axis (curved by a geometric sweep) [m]
+    inertias: list[BodyInertia]  # per segment, in its frame
+    springs: dict[str, np.ndarray] | None  # the elastic hinges' stiffness per kind [N m/rad]
+
+    @property
+    def n_segments(self) -> int:
+        return len(self.edges) - 1
+
+    def body_name(self, k: int, i: int) -> str:
+        """The name of segment ``i`` of blade ``k``."""
+        return f"blade{k}" if self.elastic is None else f"blade{k}_seg{i}"
+
+
+def _blade_chain(prop: Propeller, elastic: BladeElastic | None) -> _BladeChain:
+    n_seg = elastic.n_segments if elastic is not None else 1
+    edges = np.linspace(prop.blade.root_radius_m, prop.radius_m, n_seg + 1)
+    return _BladeChain(elastic, edges, axis_offset(prop, edges),
+                       [blade_segment_inertia(prop, a, b) for a, b in zip(edges[:-1], edges[1:])],
+                       hinge_stiffness(prop, edges) if elastic is not None else None)
+
+
+def _flap_joint_attributes(prop: Propeller, elastic: BladeElastic | None) -> str:
+    """The stiffness and damping of a flap hinge's joint (MJCF attributes) from the hub's flap
+    spring and damper."""
+    hub = prop.hub
+    # the spring and damper act on the flap β = γ cos δ3 of a hinge turned by γ about its skewed
+    # axis: K γ² cos² δ3 is the energy of K β²; a gimbal's per axis become 2/N of that per hinge
+    per_hinge = (2.0 / prop.n_blades if hub.type == "gimbal" else 1.0) * math.cos(hub.delta3_rad) ** 2
+    spring = per_hinge * hub.flap_spring_N_m_per_rad
+    # with elastic blades the flap spring joins the chain of explicit hinge springs and takes their
+    # stiffness-proportional damping β·K as well (for G5's default spring ζ_β grows by 3e-4)
+    damper = per_hinge * hub.flap_damping_N_m_s_per_rad + (elastic.damping_time_s * spring if elastic else 0.0)
+    return f'stiffness="{spring:.17g}" damping="{damper:.17g}"'
+
+
+def _mjcf(prop: Propeller, collective_rad: float, blades: str, settings: IdentificationSettings,
+          chain: _BladeChain, locked_hub: tuple[float, ...] | None) -> str:
+    """The model's MJCF text: the carrier and hub, each blade's bodies, the gimbal's constraints and
+    the hub's sensors."""
+    dt = settings.timestep_for(blades)
+    lines = _carrier_and_hub_xml(prop, blades, dt, settings.carrier_armature, chain.elastic, locked_hub)
+    for k in range(prop.n_blades):
+        lines += _blade_xml(prop, k, collective_rad, chain, locked_hub)
+    lines += [
+        '      </body>\n',
+        '    </body>\n',
+        '  </worldbody>\n',
+        *(gimbal_constraints(prop, dt) if prop.hub.type == "gimbal" and locked_hub is None else []),
+        '  <sensor>\n',
+        '    <force name="hub_force" site="hub_center"/>\n',
+        '    <torque name="hub_torque" site="hub_center"/>\n',
+        '  </sensor>\n',
+        '</mujoco>\n',
+    ]
+    return "".join(lines)
+
+
+def _carrier_and_hub_xml(prop: Propeller, blades: str, dt: float, arm: float, elastic: BladeElastic | None,
+                         locked_hub: tuple[float, ...] | None) -> list[str]:
+    """The MJCF from its head to the hub body's own elements: the options, the carrier on its six
+    armature-loaded joints, the hub on its spin joint with the sensors' site."""
     hub = prop.hub
     lines = [
         f'<mujoco model={quoteattr(f"{prop.name}-{prop.variant}-{blades}")}>\n',
@@ -346,69 +424,86 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
         f'{hub.polar_inertia_kg_m2:.17g} {hub.diametral_inertia_kg_m2:.17g} {hub.diametral_inertia_kg_m2:.17g}"/>\n',
         f'        <joint name="spin" type="hinge" axis="1 0 0" armature="{arm:.17g}"/>\n',
         '        <site name="hub_center" pos="0 0 0"/>\n',
-        f'        <geom type="cylinder" fromto="-0.15 0 0 0.25 0 0" size="{r_root * 0.9:.4g}" '
+        f'        <geom type="cylinder" fromto="-0.15 0 0 0.25 0 0" size="{prop.blade.root_radius_m * 0.9:.4g}" '
         'contype="0" conaffinity="0" rgba="0.6 0.6 0.65 1"/>\n',
     ]
-    rows, bodies, radii, blade_index = [], [], [], []
-    n_seg = elastic.n_segments if elastic is not None else 1
-    edges = np.linspace(r_root, radius, n_seg + 1)
-    roots = axis_offset(prop, edges)  # the segment roots on the blade's axis (curved by a geometric sweep)
-    inertias = [blade_segment_inertia(prop, a, b) for a, b in zip(edges[:-1], edges[1:])]
-    springs = hinge_stiffness(prop, edges) if elastic is not None else None
-    mid_chord = float(prop.blade.chord_m(0.5 * (r_root + radius)))
-    # the spring and damper act on the flap β = γ cos δ3 of a hinge turned by γ about its skewed
-    # axis: K γ² cos² δ3 is the energy of K β²; a gimbal's per axis become 2/N of that per hinge
-    per_hinge = (2.0 / prop.n_blades if hub.type == "gimbal" else 1.0) * math.cos(hub.delta3_rad) ** 2
-    spring = per_hinge * hub.flap_spring_N_m_per_rad
-    # with elastic blades the flap spring joins the chain of explicit hinge springs and takes their
-    # stiffness-proportional damping β·K as well (for G5's default spring ζ_β grows by 3e-4)
-    damper = per_hinge * hub.flap_damping_N_m_s_per_rad + (elastic.damping_time_s * spring if elastic else 0.0)
-    flap_joint = f'stiffness="{spring:.17g}" damping="{damper:.17g}"'
+    return lines
+
+
+def _blade_xml(prop: Propeller, k: int, collective_rad: float, chain: _BladeChain,
+               locked_hub: tuple[float, ...] | None) -> list[str]:
+    """The bodies of blade ``k``, nested in the hub body: a flapping hub's hinge body, then the
+    blade's segments root to tip, each with its hinges (elastic blades)."""
+    indent = "        "
+    if prop.hub.flapping:
+        lines, first = _flap_hinge_xml(prop, k, collective_rad, chain, locked_hub, indent)
+        indent += "  "
+    else:
+        frame = blade_frame(prop, k, collective_rad)
+        root = blade_root(prop, k) + frame @ chain.roots[0]
+        lines, first = [], f'pos="{_fmt(root)}" xyaxes="{_fmt(frame[:, 0])} {_fmt(frame[:, 1])}"'
+    edges, roots, elastic = chain.edges, chain.roots, chain.elastic
+    mid_chord = float(prop.blade.chord_m(0.5 * (prop.blade.root_radius_m + prop.radius_m)))
+    for i in range(chain.n_segments):
+        step = np.array([edges[i] - edges[i - 1], 0.0, 0.0]) + roots[i] - roots[i - 1] if i else None
+        where = first if i == 0 else f'pos="{_fmt(step)}"'
+        lines.append(f'{indent}<body name="{chain.body_name(k, i)}" {where}>\n')
+        lines.append(_inertial_xml(chain.inertias[i], indent + "  "))
+        if elastic is not None:
+            for kind, axis in hinge_axes(prop, float(edges[i])).items():
+                stiffness = chain.springs[kind][i]
+                lines.append(f'{indent}  <joint name="blade{k}_{kind}{i}" type="hinge" axis="{axis}" '
+                             f'stiffness="{stiffness:.17g}" damping="{elastic.damping_time_s * stiffness:.17g}"/>\n')
+        length = edges[i + 1] - edges[i]
+        lines.append(f'{indent}  <geom type="box" pos="{0.5 * length:.6g} 0 0" size="{0.5 * length:.6g} '
+                     f'{0.5 * mid_chord:.6g} 0.01" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1"/>\n')
+        indent += "  "
+    for i in range(chain.n_segments + (1 if prop.hub.flapping else 0)):
+        indent = indent[:-2]
+        lines.append(f"{indent}</body>\n")
+    return lines
+
+
+def _flap_hinge_xml(prop: Propeller, k: int, collective_rad: float, chain: _BladeChain,
+                    locked_hub: tuple[float, ...] | None, indent: str) -> tuple[list[str], str]:
+    """The opening of blade ``k``'s hinge body on a flapping hub (its flap joint unless the hub is
+    locked, then at its locked angle), and where the blade's first body lies in it."""
+    r_root = prop.blade.root_radius_m
+    shank = coned_frame(prop, k)
+    if locked_hub is not None:
+        shank = shank @ axis_rotation(flap_axis(prop), locked_hub[k])
+    hinge = hinge_radius(prop) * azimuth_frame(prop, k)[:, 0]
+    lines = [f'{indent}<body name="blade{k}_hinge" pos="{_fmt(hinge)}" '
+             f'xyaxes="{_fmt(shank[:, 0])} {_fmt(shank[:, 1])}">\n',
+             # a gram at the hinge, nothing against the blade's flap inertia of ~1 kg m²
+             f'{indent}  <inertial pos="0 0 0" mass="{JOINT_BODY_MASS_KG:g}" diaginertia="1e-6 1e-6 1e-6"/>\n']
+    if locked_hub is None:
+        lines.append(f'{indent}  <joint name="blade{k}_flap" type="hinge" axis="{_fmt(flap_axis(prop))}" '
+                     f'{_flap_joint_attributes(prop, chain.elastic)}/>\n')
+    lines.append(f'{indent}  <geom type="capsule" fromto="0 0 0 {r_root - hinge_radius(prop):.6g} 0 0" '
+                 'size="0.02" contype="0" conaffinity="0" rgba="0.4 0.4 0.45 1"/>\n')
+    pitch = _rot_x(prop.spin_sign * collective_rad)
+    start = np.array([r_root - hinge_radius(prop), 0.0, 0.0]) + pitch @ chain.roots[0]
+    return lines, f'pos="{_fmt(start)}" xyaxes="{_fmt(pitch[:, 0])} {_fmt(pitch[:, 1])}"'
+
+
+def _section_table(prop: Propeller, collective_rad: float,
+                   chain: _BladeChain) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """The aerodynamic sections of every blade in blade and strip order: the body each rides on,
+    its row of the kernel's table (position and chord and normal vectors in that body's frame, the
+    polar), its radius [m] and its blade."""
+    strips = blade_strips(prop)
+    e_c, e_n = section_vectors(prop.spin_sign, strips["twist"])
+    aero_offset = sweep_offset(prop, strips["r"])  # the sections' aerodynamic points, off the pitch axis
+    edges, roots, n_seg = chain.edges, chain.roots, chain.n_segments
     # rigid blades of a rigid hub are welded to it: their sections ride on the hub body, in the hub
     # frame, so that the kernel sums one long run of sections
-    base = "        "
+    on_hub = chain.elastic is None and not prop.hub.flapping
+    rows, bodies, radii, blade_index = [], [], [], []
     for k in range(prop.n_blades):
         frame = blade_frame(prop, k, collective_rad)
         root = blade_root(prop, k)
-        indent = base
-        wrappers = 0
-        on_hub = elastic is None
-        first = f'pos="{_fmt(root + frame @ roots[0])}" xyaxes="{_fmt(frame[:, 0])} {_fmt(frame[:, 1])}"'
-        if hub.flapping:
-            shank = coned_frame(prop, k)
-            if locked_hub is not None:
-                shank = shank @ axis_rotation(flap_axis(prop), locked_hub[k])
-            hinge = hinge_radius(prop) * azimuth_frame(prop, k)[:, 0]
-            lines.append(f'{indent}<body name="blade{k}_hinge" pos="{_fmt(hinge)}" '
-                         f'xyaxes="{_fmt(shank[:, 0])} {_fmt(shank[:, 1])}">\n')
-            # a gram at the hinge, nothing against the blade's flap inertia of ~1 kg m²
-            lines.append(f'{indent}  <inertial pos="0 0 0" mass="{JOINT_BODY_MASS_KG:g}" diaginertia="1e-6 1e-6 1e-6"/>\n')
-            if locked_hub is None:
-                lines.append(f'{indent}  <joint name="blade{k}_flap" type="hinge" axis="{_fmt(flap_axis(prop))}" '
-                             f'{flap_joint}/>\n')
-            lines.append(f'{indent}  <geom type="capsule" fromto="0 0 0 {r_root - hinge_radius(prop):.6g} 0 0" '
-                         'size="0.02" contype="0" conaffinity="0" rgba="0.4 0.4 0.45 1"/>\n')
-            pitch = _rot_x(prop.spin_sign * collective_rad)
-            start = np.array([r_root - hinge_radius(prop), 0.0, 0.0]) + pitch @ roots[0]
-            first = f'pos="{_fmt(start)}" xyaxes="{_fmt(pitch[:, 0])} {_fmt(pitch[:, 1])}"'
-            indent += "  "
-            wrappers = 1
-            on_hub = False
         for i in range(n_seg):
-            name = f"blade{k}" if elastic is None else f"blade{k}_seg{i}"
-            step = np.array([edges[i] - edges[i - 1], 0.0, 0.0]) + roots[i] - roots[i - 1] if i else None
-            where = first if i == 0 else f'pos="{_fmt(step)}"'
-            lines.append(f'{indent}<body name="{name}" {where}>\n')
-            lines.append(_inertial_xml(inertias[i], indent + "  "))
-            if elastic is not None:
-                for kind, axis in hinge_axes(prop, float(edges[i])).items():
-                    stiffness = springs[kind][i]
-                    lines.append(f'{indent}  <joint name="blade{k}_{kind}{i}" type="hinge" axis="{axis}" '
-                                 f'stiffness="{stiffness:.17g}" damping="{elastic.damping_time_s * stiffness:.17g}"/>\n')
-            length = edges[i + 1] - edges[i]
-            lines.append(f'{indent}  <geom type="box" pos="{0.5 * length:.6g} 0 0" size="{0.5 * length:.6g} '
-                         f'{0.5 * mid_chord:.6g} 0.01" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1"/>\n')
-            indent += "  "
             for j in np.flatnonzero((strips["r"] >= edges[i]) & (strips["r"] < edges[i + 1] + 1e-12 * (i == n_seg - 1))):
                 local = np.array([strips["r"][j] - edges[i], 0.0, 0.0]) - aero_offset[j] - roots[i]
                 polar = (strips["chord"][j], strips["width"][j], strips["CL0"][j], strips["CLa"][j],
@@ -418,27 +513,10 @@ def describe_model(prop: Propeller, collective_rad: float, blades: str = "rigid"
                     bodies.append("hub")
                 else:
                     rows.append(aero.section_row(local, e_c[j], e_n[j], *polar))
-                    bodies.append(name)
+                    bodies.append(chain.body_name(k, i))
                 radii.append(strips["r"][j])
                 blade_index.append(k)
-        for i in range(n_seg + wrappers):
-            indent = indent[:-2]
-            lines.append(f"{indent}</body>\n")
-    lines += [
-        '      </body>\n',
-        '    </body>\n',
-        '  </worldbody>\n',
-        *(gimbal_constraints(prop, dt) if hub.type == "gimbal" and locked_hub is None else []),
-        '  <sensor>\n',
-        '    <force name="hub_force" site="hub_center"/>\n',
-        '    <torque name="hub_torque" site="hub_center"/>\n',
-        '  </sensor>\n',
-        '</mujoco>\n',
-    ]
-    return ModelDescription(
-        mjcf="".join(lines), section_bodies=tuple(bodies), section_table=np.array(rows),
-        section_radius_m=np.array(radii), section_blade=np.array(blade_index), collective_rad=collective_rad,
-        blades=blades, rotor_radius_m=prop.radius_m)
+    return tuple(bodies), np.array(rows), np.array(radii), np.array(blade_index)
 
 
 @contextmanager
