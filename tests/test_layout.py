@@ -62,12 +62,14 @@ def test_the_check_finds_a_planted_problem(tmp_path, module, line, expected):
 
 
 def test_the_science_below_the_study_imports_no_mujoco():
-    """Reading files, the derivatives, the pylon and aircraft analyses load neither MuJoCo nor
-    numba (they work on a machine that only post-processes)."""
+    """Reading files, the derivatives, the matrix pencil, the worker pools' plumbing, the pylon and
+    aircraft analyses load neither MuJoCo nor numba (they work on a machine that only
+    post-processes)."""
     light = ["tmflutter.analysis.pylon", "tmflutter.analysis.aircraft.flutter", "tmflutter.analysis.aircraft.build",
              "tmflutter.io.hdf5", "tmflutter.io.cache", "tmflutter.io.shipped", "tmflutter.transfer_matrix",
-             "tmflutter.derivatives", "tmflutter.inputs.case", "tmflutter.inputs.variants", "tmflutter.inputs.pylon",
-             "tmflutter.present.plots", "tmflutter.study.table", "tmflutter.study.evaluate"]
+             "tmflutter.derivatives", "tmflutter.modal_fit", "tmflutter.workers", "tmflutter.inputs.case",
+             "tmflutter.inputs.variants", "tmflutter.inputs.pylon", "tmflutter.present.plots", "tmflutter.study.table",
+             "tmflutter.study.evaluate"]
     graph = import_graph.edges(PACKAGE_DIR)
     reach = import_graph.closure(graph, light)
     assert not [m for m in reach if m.startswith(("tmflutter.model", "tmflutter.identify"))]

@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, fields, replace
 from datetime import datetime, timezone
@@ -29,14 +28,15 @@ from .errors import InputError, SimulationError
 from .inputs.case import Case
 from .inputs.propeller import Airfoil, Blade, Hub, OperatingPoint, Propeller
 from .inputs.settings import IdentificationSettings
+from .modal_fit import ModalFit, matrix_pencil
 from .model.inflow import SteadyInflow
 from .model.mjmodel import CompiledModel, build_model
-from .model.modal_fit import ModalFit, matrix_pencil
 from .model.simulate import Trajectory, pulse_trajectory, simulate
 from .model.trim import TrimResult, initial_collective, trim_rotor
 from .present.progress import Progress
 from .transfer_matrix import TransferMatrix, comparable_units
 from .units import rad_s_to_rpm
+from .workers import one_blas_thread, pool_context, worker_init
 
 ROTATIONAL_DOFS = (3, 4, 5)
 HUB_BASE_FIELDS = ("mass_kg", "polar_inertia_kg_m2", "diametral_inertia_kg_m2")
@@ -334,20 +334,6 @@ def _check_died_out(response: np.ndarray, job: RunJob) -> None:
                            "it does not")
 
 
-_BLAS = []
-
-
-def _one_blas_thread():
-    """The tail fit on one BLAS thread wherever it runs: its SVD and least squares amplify the order
-    of summation (the conditioning of the pencil), and a worker (one thread) and the main process (as
-    many as cores) must fit the same tail — 3.6e-11 of H apart otherwise (the study's serial, pool and
-    Dask runs agree to 1e-12)."""
-    if not _BLAS:
-        from threadpoolctl import ThreadpoolController
-        _BLAS.append(ThreadpoolController())
-    return _BLAS[0].limit(limits=1, user_api="blas")
-
-
 class TailFitError(SimulationError):
     """A fast run's response tail does not fit decaying modes: its operating point is identified by
     the full method instead (the file records it)."""
@@ -371,7 +357,7 @@ def modal_tail(response: np.ndarray, dt: float, omega: np.ndarray, pulse_end_s: 
     # stiff flap hinge rings at ~700 Hz): the fit must reproduce every sample of the window
     dec = max(1, window.shape[0] // TAIL_SAMPLES)
     while True:
-        with _one_blas_thread():
+        with one_blas_thread():
             fit = matrix_pencil(window[::dec][:, active].T, dt * dec, TAIL_ORDER)
         # a pole that does not decay but carries no energy is the fit's rounding; one that carries
         # some would make the tail infinite: the record is too short or the response is not free
@@ -579,16 +565,6 @@ def _operating_point(case: Case, trim: TrimResult, executor, bar, radius_m: floa
     return H, H_in, lin
 
 
-def worker_init():
-    """Start of a pool worker: Ctrl-C reaches the whole process group — let the parent stop the
-    pool, quietly; one BLAS thread per worker (the workers already fill the cores: two workers with
-    two BLAS threads each made the p-k sweeps 2.2 times slower)."""
-    import signal
-    from threadpoolctl import threadpool_limits
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threadpool_limits(1)
-
-
 def check_operating_points(cases: Case | Sequence[Case]) -> list[str]:
     """Refuse operating points the identification cannot resolve; return warnings for those
     outside the strip theory's validity (helical tip Mach number)."""
@@ -633,10 +609,3 @@ def _settings_dict(settings: IdentificationSettings) -> dict:
     if settings.method == "fast":
         d["fast_identification"] = FAST
     return d
-
-
-def pool_context():
-    """The multiprocessing context of the worker pools: fork where the platform has it (the
-    workers then share the parent's compiled kernels), spawn elsewhere."""
-    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-    return multiprocessing.get_context(method)

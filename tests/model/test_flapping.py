@@ -20,7 +20,7 @@ from tmflutter.model.mjmodel import build_model
 from tmflutter.model.simulate import Trajectory, simulate, steady_state
 from tmflutter.transfer_matrix import ISOTROPY_LIMIT, LINEARITY_LIMIT, comparable_units
 from tmflutter.units import DEG_TO_RAD
-from tmflutter.model.modal_fit import matrix_pencil
+from tmflutter.modal_fit import matrix_pencil
 
 from support import G5, G5_ARTICULATED, G5_GIMBAL, cases, checked
 

@@ -10,10 +10,11 @@ PACKAGE = "tmflutter"
 # Bottom first; a module belongs to the layer of its longest matching name.  An import may point to
 # the same layer (then the graph must stay acyclic) or below, never above.
 LAYERS = (
-    ("tmflutter", "tmflutter.errors", "tmflutter.units", "tmflutter.limits"),
+    # workers: the worker pools' plumbing (standard library, threadpoolctl), shared by identify and study
+    ("tmflutter", "tmflutter.errors", "tmflutter.units", "tmflutter.limits", "tmflutter.workers"),
     ("tmflutter.present",),  # drawing and progress bars: nothing of the science, so a result's .plot() imports it
     ("tmflutter.conventions",),
-    ("tmflutter.derivatives",),
+    ("tmflutter.derivatives", "tmflutter.modal_fit"),  # numpy only: fits of identified and simulated data
     ("tmflutter.transfer_matrix", "tmflutter.aircraft_model"),
     ("tmflutter.io",),
     ("tmflutter.inputs",),

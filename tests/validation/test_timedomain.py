@@ -12,7 +12,7 @@ from tmflutter.analysis.pylon import find_f_stab, pylon_modes, vacuum_whirl_freq
 from tmflutter.errors import InputError
 from tmflutter.inputs.pylon import PylonModel
 from tmflutter.model.trim import trim_rotor
-from tmflutter.model.modal_fit import matrix_pencil, oscillatory_modes
+from tmflutter.modal_fit import matrix_pencil, oscillatory_modes
 from tmflutter.validation.timedomain import TransientSettings, stability_boundary, time_domain_modes
 
 from support import ROOT, case, cases

@@ -8,7 +8,7 @@ import sys
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
 from ..errors import InputError, TmflutterError
-from ..identify import pool_context, worker_init
+from ..workers import pool_context, worker_init
 
 
 class SerialRunner:

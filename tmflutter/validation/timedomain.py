@@ -6,7 +6,7 @@ nacelle that pitches and yaws about the pivot a behind the rotor plane on spring
 support frequencies; the nacelle's own inertia makes up the pylon model's I_θ = I_ψ together with
 the rotor's rigid-body inertia about the pivot.  Trimmed to windmilling, the rotor speed held, the
 nacelle is released from a small pitch angle; the transient of pitch and yaw gives the whirl modes
-by the matrix pencil method (``model.modal_fit``): frequency, damping ratio and whirl direction.
+by the matrix pencil method (``modal_fit``): frequency, damping ratio and whirl direction.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from ..model.simulate import check_run, disc_bodies, mujoco_step_addresses
 from ..model.trim import TrimResult, trim_rotor
 from ..present.progress import Progress
 from ..units import HZ_TO_RAD_S
-from ..model.modal_fit import ModalFit, matrix_pencil, oscillatory_modes
+from ..modal_fit import ModalFit, matrix_pencil, oscillatory_modes
 
 MOUNT_JOINTS = ("pivot_theta", "pivot_psi")
 

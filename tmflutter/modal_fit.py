@@ -6,6 +6,9 @@ vectors V give the poles as the eigenvalues of V₁⁺V₂ (V without its last /
 residues follow by linear least squares.  All channels share the poles, so a mode's residues
 across channels are its mode shape (Hua & Sarkar, IEEE Trans. ASSP 38 (1990); the multichannel
 form stacks the channels' Hankel matrices).
+
+Numpy only, below the stages that use it: the fast identification fits its modal tails with it
+(``identify.run``), the time-domain check the whirl modes of its transients (``validation.timedomain``).
 """
 
 from __future__ import annotations
@@ -14,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..conventions import root_damping_ratio, root_frequency_hz
-from ..errors import InputError
+from .conventions import root_damping_ratio, root_frequency_hz
+from .errors import InputError
 
 
 SINGULAR_TOLERANCE = 1e-9
