@@ -83,15 +83,15 @@ def test_trim_that_cannot_converge(workdir, capsys):
 
 def test_diverging_simulation(workdir, capsys, monkeypatch):
     """A pulse run that MuJoCo resets (a diverging simulation) stops the identification cleanly."""
-    import tmflutter.identify as identify
-    original = identify.pulse_trajectory
+    import tmflutter.identify.plan as plan  # where a run's pulse is made (RunJob.trajectory)
+    original = plan.pulse_trajectory
 
     def blowing_up(*args, **kwargs):
         traj = original(*args, **kwargs)
         traj.acceleration[len(traj.time_s) // 2:] = 1e14
         return traj
 
-    monkeypatch.setattr(identify, "pulse_trajectory", blowing_up)
+    monkeypatch.setattr(plan, "pulse_trajectory", blowing_up)
     assert main(["identify", str(workdir / "g5.toml"), "--quiet", "-o", str(workdir / "H.h5")]) == 2
     assert "diverged: MuJoCo reported bad (diverging) accelerations" in _error_line(capsys)
     assert sorted(p.name for p in workdir.iterdir()) == ["g5.toml", "variants.toml"]

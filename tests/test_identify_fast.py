@@ -164,6 +164,7 @@ def test_an_operating_point_whose_tail_does_not_fit_falls_back_to_the_full_metho
     full method: the same H as ``--method full`` to the bit, its isotropy measured, and the file
     says so."""
     import tmflutter.identify as ident
+    import tmflutter.identify.assemble as assemble  # where a run's transform takes its tail
     prop, settings = load_propeller("g5")
     settings = replace(settings, record_s=0.5, df_hz=0.5)
     case = Case(prop, prop.reference, "rigid", "unsteady", settings)
@@ -172,7 +173,7 @@ def test_an_operating_point_whose_tail_does_not_fit_falls_back_to_the_full_metho
     def no_fit(*args, **kwargs):
         raise ident.TailFitError("a stand-in for a tail that does not fit")
 
-    monkeypatch.setattr(ident, "modal_tail", no_fit)
+    monkeypatch.setattr(assemble, "modal_tail", no_fit)
     tm = identify(case)
     assert np.array_equal(tm.H, full.H) and np.array_equal(tm.linearity_error, full.linearity_error)
     assert tm.isotropy_error[0] == full.isotropy_error[0]

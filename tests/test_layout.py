@@ -41,8 +41,9 @@ def _planted(tmp_path, module: str, line: str):
     ("tmflutter.transfer_matrix", "import tmflutter.identify", "upward import: tmflutter.transfer_matrix -> tmflutter.identify"),
     # two modules of one layer importing each other
     ("tmflutter.model.trim", "from . import blade_modes", "import cycle"),
-    ("tmflutter.study.run", "from ..identify import _as_cases", "private name: tmflutter.study.run imports _as_cases"),
-    ("tmflutter.study.run", "from .. import identify; identify._as_cases([])", "private name: tmflutter.study.run reads"),
+    ("tmflutter.study.run", "from ..identify.plan import _blade_mass",
+     "private name: tmflutter.study.run imports _blade_mass"),
+    ("tmflutter.study.run", "from ..identify import plan; plan._blade_mass(None)", "private name: tmflutter.study.run reads"),
     # other spellings of an upward import
     ("tmflutter.inputs.case", "import tmflutter.model.trim as trim", "upward import: tmflutter.inputs.case -> tmflutter.model.trim"),
     ("tmflutter.io.hdf5", "from ..study import report", "upward import: tmflutter.io.hdf5 -> tmflutter.study.report"),

@@ -9,8 +9,9 @@ The package is layered; every import points down (``tests/test_layout.py`` check
   ``transfer_matrix`` and ``aircraft_model`` — numpy only;
 - ``io`` (files, HDF5 schemas, the study cache, shipped models);
 - ``inputs`` (validated TOML inputs and the ``Case``), ``model`` (MuJoCo, strip theory, trim,
-  blade modes), ``identify``, ``analysis`` (p-k, pylon, aircraft), ``validation`` (time domain,
-  FE beam), ``study`` (the sensitivity study) and ``cli`` on top.
+  blade modes), ``identify`` (``plan``, ``run``, ``assemble``), ``analysis`` (p-k, pylon,
+  aircraft), ``validation`` (time domain, FE beam), ``study`` (the sensitivity study) and ``cli``
+  on top.
 """
 
 __version__ = "0.1.0"

@@ -28,6 +28,18 @@ def test_fingerprint_modules_are_the_import_closure(entries):
     assert set(fingerprint.imported_closure(entries)) == independent - presentation
 
 
+def test_the_identification_covers_every_module_of_its_package():
+    """Every module of ``tmflutter/identify/`` (the recipe, the plan, the runs, the assembly) and the
+    worker plumbing and matrix pencil below it are in the identification's closure: a change to any
+    of them recomputes the identifications."""
+    package = {name for name in import_graph.modules(PACKAGE_DIR) if name.split(".")[:2] == ["tmflutter", "identify"]}
+    assert {"tmflutter.identify", "tmflutter.identify.plan", "tmflutter.identify.run",
+            "tmflutter.identify.assemble"} <= package
+    closure = set(fingerprint.imported_closure(IDENTIFICATION_ENTRIES))
+    assert package <= closure
+    assert {"tmflutter.workers", "tmflutter.modal_fit"} <= closure
+
+
 # A child process that runs an identification and an evaluation and reports which package modules
 # each had loaded: what the computation really imports, functions included.
 _CHILD = """

@@ -85,7 +85,7 @@ class IdentificationSettings:
     method : {"full", "fast"}
         ``full``: six pulsed DOFs at two amplitudes over ``record_s`` (the reference method);
         ``fast``: the x, y, φ and θ pulses (z and ψ from the rotor's isotropy), the linearity check
-        on y and θ only, records of at most ``identify.FAST_RECORD_S`` (per blade model) with the response's tail carried
+        on y and θ only, records of at most ``identify.plan.FAST_RECORD_S`` (per blade model) with the response's tail carried
         to infinity by its fitted decaying modes (the default).
     isotropy_check : bool
         The fast method: pulse z and ψ as well and measure the isotropy error from them (H keeps the
