@@ -41,8 +41,9 @@ def _planted(tmp_path, module: str, line: str):
     ("tmflutter.transfer_matrix", "import tmflutter.identify", "upward import: tmflutter.transfer_matrix -> tmflutter.identify"),
     # two modules of one layer importing each other
     ("tmflutter.model.trim", "from . import blade_modes", "import cycle"),
-    ("tmflutter.study.run", "from ..identify import _as_cases", "private name: tmflutter.study.run imports _as_cases"),
-    ("tmflutter.study.run", "from .. import identify; identify._as_cases([])", "private name: tmflutter.study.run reads"),
+    ("tmflutter.study.run", "from ..identify.plan import _blade_mass",
+     "private name: tmflutter.study.run imports _blade_mass"),
+    ("tmflutter.study.run", "from ..identify import plan; plan._blade_mass(None)", "private name: tmflutter.study.run reads"),
     # other spellings of an upward import
     ("tmflutter.inputs.case", "import tmflutter.model.trim as trim", "upward import: tmflutter.inputs.case -> tmflutter.model.trim"),
     ("tmflutter.io.hdf5", "from ..study import report", "upward import: tmflutter.io.hdf5 -> tmflutter.study.report"),
@@ -62,12 +63,14 @@ def test_the_check_finds_a_planted_problem(tmp_path, module, line, expected):
 
 
 def test_the_science_below_the_study_imports_no_mujoco():
-    """Reading files, the derivatives, the pylon and aircraft analyses load neither MuJoCo nor
-    numba (they work on a machine that only post-processes)."""
+    """Reading files, the derivatives, the matrix pencil, the worker pools' plumbing, the pylon and
+    aircraft analyses load neither MuJoCo nor numba (they work on a machine that only
+    post-processes)."""
     light = ["tmflutter.analysis.pylon", "tmflutter.analysis.aircraft.flutter", "tmflutter.analysis.aircraft.build",
              "tmflutter.io.hdf5", "tmflutter.io.cache", "tmflutter.io.shipped", "tmflutter.transfer_matrix",
-             "tmflutter.derivatives", "tmflutter.inputs.case", "tmflutter.inputs.variants", "tmflutter.inputs.pylon",
-             "tmflutter.present.plots", "tmflutter.study.table", "tmflutter.study.evaluate"]
+             "tmflutter.derivatives", "tmflutter.modal_fit", "tmflutter.workers", "tmflutter.inputs.case",
+             "tmflutter.inputs.variants", "tmflutter.inputs.pylon", "tmflutter.present.plots", "tmflutter.study.table",
+             "tmflutter.study.evaluate"]
     graph = import_graph.edges(PACKAGE_DIR)
     reach = import_graph.closure(graph, light)
     assert not [m for m in reach if m.startswith(("tmflutter.model", "tmflutter.identify"))]
