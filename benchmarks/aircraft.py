@@ -8,7 +8,7 @@ five airspeeds), and the time of Loads Kernel's p-k (Nastran's formulation) on t
 matrices at N of those speeds (default 6; it needs several seconds per speed), with ours on the
 same N speeds for the per-speed ratio.  And the studies' refined sweep (every fifth speed, the grid's
 own speeds only where a damping may cross zero) against the full one on the propeller's study grid
-(1 m/s over the identified range): time, ratio, and the flutter point of each (issue 17: the same
+(1 m/s over the identified range): time, ratio, and the flutter point of each (the same
 V_F, cheaper).
 """
 
@@ -44,7 +44,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--lk-speeds", type=int, default=6)
     args = parser.parse_args()
-    from support.loads_kernel import loads_kernel_pk
+    from support.references.loads_kernel import loads_kernel_pk
     model = read_aircraft_model("generic_turboprop")
     prop, settings = load_propeller("g5")
     ops = [replace(prop.reference, airspeed_m_s=f * prop.reference.airspeed_m_s) for f in (0.25, 0.5, 0.75, 1.0, 1.2)]

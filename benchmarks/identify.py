@@ -11,7 +11,7 @@ half the step for the time-step extrapolation, 33 runs) against the rigid one, m
 run (target ≤ 2×); and one rigid operating point at 400 kW of shaft power with ``unsteady-inflow``
 (blade-element momentum trim, Pitt–Peters states in every step) against ``unsteady`` at the same
 trim (target ≤ 1.3×).  And one rigid and one elastic operating point with both identification
-methods, interleaved in the same run: full over fast (issue 17 targets ≥ 3× rigid, ≥ 4× elastic).
+methods, interleaved in the same run: full over fast (the targets: ≥ 3× rigid, ≥ 4× elastic).
 Everything but that last block runs the full method (``--method full``), as measured before the fast
 one became the default.
 """

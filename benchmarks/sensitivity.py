@@ -13,8 +13,8 @@ and the study's results (``sensitivity.csv`` as rows).
 Then the study's two nominal configurations (rigid and elastic) again from an empty cache with
 ``--method full``: their identification time per operating point, with the fast run's own per
 blade model, estimates the full study's wall time — the fast wall time plus, per blade model, the
-difference of the two per-operating-point times × the study's operating points / N workers
-(issue 17: fast ≤ 4 min and ≥ 3.5× faster for the paper study with two workers).
+difference of the two per-operating-point times × the study's operating points / N workers (the
+targets: fast ≤ 4 min and ≥ 3.5× faster for the paper study with two workers).
 """
 
 from __future__ import annotations
@@ -34,13 +34,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tmflutter.model.mjmodel import build_model  # noqa: E402
-from tmflutter.study.definition import Study, StudyInputs  # noqa: E402
-from tmflutter.study.report import write_outputs  # noqa: E402
+from tmflutter.study.kind import StudyRequest  # noqa: E402
+from tmflutter.study.outputs import write_outputs  # noqa: E402
+from tmflutter.study.registry import kind_named  # noqa: E402
 from tmflutter.study.run import run_study  # noqa: E402
 from tmflutter.units import DEG_TO_RAD  # noqa: E402
 
-TARGET_S = 4 * 60.0  # issue 17: the paper study in at most 4 minutes on this 2-core machine (issue 6: 20 min)
-TARGET_RATIO = 3.5  # issue 17: full over fast
+TARGET_S = 4 * 60.0  # the paper study in at most 4 minutes on this 2-core machine (the full method: 20 min)
+TARGET_RATIO = 3.5  # full over fast (docs/theory.md#fast-identification)
 
 
 def bare_rate(prop, settings, blades: str, n: int = 20000) -> tuple[float, float]:
@@ -61,8 +62,8 @@ def full_estimate(study, inputs, fast_stats: dict, fast_wall: float, jobs: int) 
     ``--method full`` from an empty cache now (see the module's docstring)."""
     from dataclasses import replace
     from tmflutter.conventions import BLADE_MODELS
-    nominal = tuple(c for c in study.configurations if c.variant == "nominal" and c.hub is None)
-    counts = {b: sum(len(study.operating_points(inputs.propeller, c)) for c in study.configurations if c.blades == b)
+    nominal = tuple(c for c in study.configurations if c.variant == "nominal" and c.point is None)
+    counts = {b: len(study.airspeed_factors) * sum(1 for c in study.configurations if c.blades == b)
               for b in BLADE_MODELS}
     subset = replace(study, configurations=nominal,
                      settings_overrides={b: dict(study.settings_overrides.get(b, {}), method="full") for b in BLADE_MODELS})
@@ -70,8 +71,7 @@ def full_estimate(study, inputs, fast_stats: dict, fast_wall: float, jobs: int) 
         t0 = time.perf_counter()
         sub = run_study(subset, inputs, Path(tmp) / "full", jobs=jobs, progress=True)
         sub_wall = time.perf_counter() - t0
-    sub_counts = {b: sum(len(subset.operating_points(inputs.propeller, c)) for c in nominal if c.blades == b)
-                  for b in BLADE_MODELS}
+    sub_counts = {b: len(subset.airspeed_factors) * sum(1 for c in nominal if c.blades == b) for b in BLADE_MODELS}
     per_op = {}
     extra = 0.0
     for b in BLADE_MODELS:
@@ -94,9 +94,9 @@ def main() -> None:
     parser.add_argument("--dir", help="study directory (default: a new temporary one)")
     parser.add_argument("--no-full", action="store_true", help="skip the full-method estimate")
     args = parser.parse_args()
-    inputs = StudyInputs.from_files("g5", pylon="pylon", aircraft="generic_turboprop")
+    study, inputs = kind_named(args.study).make(StudyRequest("g5", pylon_model="pylon",
+                                                             aircraft_model="generic_turboprop"))
     prop = inputs.propeller
-    study = Study.named(args.study, inputs.variants)
 
     # the floor: every pulse/reference run of the study stepped by bare MuJoCo, spread over the workers
     rates = {b: bare_rate(prop, inputs.settings, b) for b in ("rigid", "elastic")}

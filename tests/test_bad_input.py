@@ -1,4 +1,4 @@
-"""Every bad input of issue 12's survey: exit 2, one line naming the problem, no traceback, no file
+"""Every bad input of a survey of the command line: exit 2, one line naming the problem, no traceback, no file
 written or replaced — or, where the input is valid after all, the same result as the canonical one."""
 
 import json
@@ -294,13 +294,12 @@ def test_outputs_never_replace_a_fifo_a_link_or_a_device(workdir, capsys, kind):
 
 # ---- JSON -----------------------------------------------------------------------------------------
 
-def test_json_never_holds_nan(capsys):
-    from tmflutter.cli import _print_json
+def test_json_never_holds_nan():
+    from tmflutter.cli.common import json_text
     from tmflutter.errors import InputError
     with pytest.raises(InputError, match="non-finite"):
-        _print_json({"x": float("nan")})
-    _print_json({"x": None, "y": 1.5})
-    assert json.loads(capsys.readouterr().out) == {"x": None, "y": 1.5}
+        json_text({"x": float("nan")})
+    assert json.loads(json_text({"x": None, "y": 1.5})) == {"x": None, "y": 1.5}
 
 
 # ---- found by the review of the change ------------------------------------------------------------
@@ -449,7 +448,7 @@ flap_spring_N_m_per_rad = 3777.0
     ('type = "articulated"\nhinge_radius_m = 0.1\nflap_sprnig_N_m_per_rad = 1.0', "unknown field 'flap_sprnig_N_m_per_rad'"),
 ])
 def test_bad_flapping_hubs_are_refused(workdir, capsys, hub, message):
-    """Acceptance 5 of issue 13: one line naming the field, exit 2, no file."""
+    """one line naming the field, exit 2, no file."""
     path = workdir / "g5.toml"
     path.write_text(path.read_text().replace("diametral_inertia_kg_m2 = 0.7\n", "diametral_inertia_kg_m2 = 0.7\n" + hub + "\n"))
     refused(capsys, ["identify", path, "-o", workdir / "H.h5"], message, workdir)
@@ -471,7 +470,7 @@ def test_a_flap_spring_beyond_the_time_step_is_refused(workdir, capsys):
     refused(capsys, ["identify", path, "-o", workdir / "H.h5"], "too stiff for the 0.0002 s time step", workdir)
 
 
-# ---- powered operating points (issue 14, acceptance 6) -------------------------------------------
+# ---- powered operating points ----------------------------------------------------------------
 
 @pytest.mark.parametrize("trim, message", [
     ("bogus", "unknown trim 'bogus': use windmilling, collective:DEG, thrust:N or power:W"),
@@ -534,7 +533,7 @@ def test_a_version_1_file_of_the_inflow_model_is_refused(h5_file, capsys):
      "collective offset +20° (blade collective 54.16°, windmilling 34.16° at 110 m/s)"),
 ])
 def test_bad_wingtip_grids_are_refused(workdir, capsys, argv, message):
-    """Acceptance 6 of the wingtip case: a mount scale ≤ 0, an rpm fraction outside (0, 1.5] and a
+    """a mount scale ≤ 0, an rpm fraction outside (0, 1.5] and a
     pitch that stalls the linear polar at 110 m/s — one line, exit 2, no file (the output directory
     is not even made)."""
     line = refused(capsys, ["sensitivity", "--study", "wingtip", *argv, "-o", "study"], message, workdir)
@@ -545,4 +544,4 @@ def test_bad_wingtip_grids_are_refused(workdir, capsys, argv, message):
 
 def test_wingtip_options_belong_to_the_wingtip_study(workdir, capsys):
     refused(capsys, ["sensitivity", "--study", "quick", "--rpm-fractions", "0.9", "-o", "study"],
-            "belong to the wingtip study", workdir)
+            "--rpm-fractions belongs to the wingtip study (--study wingtip)", workdir)

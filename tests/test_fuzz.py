@@ -1,5 +1,5 @@
 """Property-based fuzz of every input the command line reads — propeller, variants and pylon TOML;
-transfer-matrix and aircraft HDF5 files; the options — against the contract of issue 12: exit 2 with
+transfer-matrix and aircraft HDF5 files; the options — against the contract of docs/cli.md#conventions: exit 2 with
 one line on stderr, no traceback, nothing on stdout and no output file; or exit 0 with a result
 identical to the unmodified input's (a removed field whose default is the file's value, an integer
 written as a float).  The mutations are the survey's kinds: fields removed, retyped, set non-finite or
@@ -25,7 +25,7 @@ from tmflutter.cli import main
 from tmflutter.io.hdf5 import read_aircraft_model, write_aircraft_model, write_transfer_matrix
 
 from support import AIRCRAFT_MODEL, G5, ROOT, VARIANTS, cases
-from support.toml_writer import dumps
+from support.helpers.toml_writer import dumps
 
 PYLON = ROOT / "aircraft" / "pylon.toml"
 QUICK, LONG = 60, 600  # examples per family: the default run, and -m slow
@@ -403,11 +403,11 @@ def _odd_options(space, argv_parts):
             raise AssertionError(f"a long command was accepted with a bad option: {argv}")
         for module, name in ((tmflutter.identify, "identify"), (tmflutter.identify, "trim_rotor")):
             mp.setattr(module, name, would_run)
-        import tmflutter.model.blade_modes
+        import tmflutter.model.rotor_modes
         import tmflutter.study.run
         import tmflutter.validation.timedomain
-        mp.setattr(tmflutter.model.blade_modes, "blade_modes", would_run)
-        mp.setattr(tmflutter.study.run, "run_study", would_run)
+        mp.setattr(tmflutter.model.rotor_modes, "blade_modes", would_run)
+        mp.setattr(tmflutter.study.run, "run_plan", would_run)
         mp.setattr(tmflutter.validation.timedomain, "time_domain_modes", would_run)
         code, out, err = run(argv, folder)
     assert "Traceback" not in err and "internal error" not in err, (argv, err)

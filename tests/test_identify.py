@@ -13,11 +13,11 @@ from tmflutter.model.strip_theory import strip_theory_derivatives
 from tmflutter.model.trim import trim_rotor
 
 from support import case, cases, checked
-from support import independent_strip_theory
+from support.references import independent_strip_theory
 
 
 def closed_form_quasi_steady(prop, op):
-    """FIELD-NOTES closed forms (windmilling, zero angle of attack, no inflow), η = r/R, μ = V/(ΩR)."""
+    """Closed-form quasi-steady derivatives (docs/validation.md; windmilling, zero angle of attack, no inflow), η = r/R, μ = V/(ΩR)."""
     R, N = prop.radius_m, prop.n_blades
     cla = prop.airfoil.CLa_per_rad
     mu = op.airspeed_m_s / (op.rotor_speed_rad_s * R)
@@ -29,7 +29,7 @@ def closed_form_quasi_steady(prop, op):
 
 
 def test_closed_form_derivatives(g5, g5_quasi_steady):
-    """Acceptance 2: Czθ, Cyψ = −Czθ, and |Cmψ| = |Cnθ| against the closed-form integrals to 0.5 %.
+    """Czθ, Cyψ = −Czθ, and |Cmψ| = |Cnθ| against the closed-form integrals to 0.5 %.
     Signs for the clockwise rotor: Cmψ < 0, Cnθ = −Cmψ > 0 (derived in the note)."""
     prop, _ = g5
     d = g5_quasi_steady.derivatives()
@@ -52,7 +52,7 @@ def _assert_derivatives_agree(identified: dict, reference: dict, rel: float, flo
 
 
 def test_all_derivatives_match_direct_strip_theory(g5, g5_quasi_steady):
-    """Acceptance 2: the 16 identified derivatives against strip theory evaluated on a tilted and a
+    """The 16 identified derivatives against strip theory evaluated on a tilted and a
     rotating hub without MuJoCo (the tests' own, written from the propeller data alone), to 1 %,
     then to what the chain achieves (1e-5 of the largest derivative measured: pulse sampling)."""
     prop, _ = g5
@@ -88,7 +88,7 @@ def test_every_rigid_variant_matches_direct_strip_theory(g5, variants):
 
 
 def test_every_rigid_variant_trims(g5, variants):
-    """All 16 rigid configurations of SPEC §5 and the geometric sweep (issue 18) build and trim to
+    """All 16 rigid configurations of docs/models.md#blade-parameter-variants and the geometric sweep build and trim to
     windmilling."""
     prop, settings = g5
     rigid = [v for v in variants.values() if "rigid" in v.blades]
@@ -106,7 +106,7 @@ def test_self_checks_pass(g5_quasi_steady, g5_unsteady):
 
 
 def test_unsteady_lag_shows(g5_quasi_steady, g5_unsteady):
-    """Acceptance 3: the unsteady derivatives differ from the quasi-steady ones; the circulation lag
+    """The unsteady derivatives differ from the quasi-steady ones; the circulation lag
     gives a side force from pitch (Cyθ), which quasi-steady strip theory makes zero."""
     qs, us = g5_quasi_steady.derivatives(), g5_unsteady.derivatives()
     assert abs(qs["Cy_theta"][0]) < 1e-6 * abs(qs["Cz_theta"][0])

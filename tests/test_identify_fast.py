@@ -1,4 +1,4 @@
-"""The fast identification (issue 17) against the full one it stands in for: H and the pylon vertex
+"""The fast identification against the full one it stands in for: H and the pylon vertex
 on rigid, elastic, three-bladed and articulated rotors; its modal tail against a brute-force
 transform; the cache keeping the two methods apart; the isotropy shortcut refused where it does not
 hold."""
@@ -22,7 +22,7 @@ PITCH_YAW = [1, 2, 4, 5]
 @pytest.mark.parametrize("name, blades", [("g5", "rigid"), ("g5", "elastic"), ("x3", "rigid"),
                                           ("g5_articulated", "rigid")])
 def test_fast_equals_full(name, blades):
-    """Acceptance 1 on a few configurations: H within 0.5 % (here 1e-3) of the largest pitch–yaw
+    """On a few configurations: H within 0.5 % (here 1e-3) of the largest pitch–yaw
     entry on 0–20 Hz and ω_stab within 0.05 % of the full method's; the file says which method."""
     prop, settings = load_propeller(name)
     tms = {m: identify(Case(prop, prop.reference, blades, "unsteady", replace(settings, method=m)), jobs=2)
@@ -64,13 +64,13 @@ def test_the_modal_tail_is_the_rest_of_the_transform():
 
 
 def test_the_two_methods_never_share_a_cache_entry(tmp_path):
-    """Acceptance 4: a study cache filled by the full method is not answered by the fast one and
+    """A study cache filled by the full method is not answered by the fast one and
     vice versa; each answers itself."""
     from tmflutter.study.definition import Configuration, Study, StudyInputs
     from tmflutter.study.run import run_study
     from support import AIRCRAFT_MODEL, G5, ROOT, VARIANTS
     inputs = StudyInputs.from_files(G5, VARIANTS, ROOT / "aircraft" / "pylon.toml", AIRCRAFT_MODEL)
-    from tmflutter.study.report import write_outputs
+    from tmflutter.study.outputs import write_outputs
     counts = []
     for method in ("full", "fast", "full", "fast"):
         study = Study("m", (Configuration("nominal", "rigid"),), airspeed_factors=(1.0,), aircraft=False,
@@ -93,9 +93,9 @@ def test_the_two_methods_never_share_a_cache_entry(tmp_path):
 
 
 def test_the_isotropy_shortcut_is_refused_where_it_does_not_hold(monkeypatch):
-    """Acceptance 5: the shortcut's precondition is checked on every fast identification, and a
+    """The shortcut's precondition is checked on every fast identification, and a
     rotor that is not isotropic (fewer than three blades: the loader refuses two-bladed rotors
-    already, SPEC §9, so a stand-in) is refused with the reason."""
+    already, docs/hubs.md#hub-types, so a stand-in) is refused with the reason."""
     from types import SimpleNamespace
     import tmflutter.identify as ident
     with pytest.raises(InputError, match="2-bladed rotor does not have"):
@@ -111,18 +111,19 @@ def test_the_isotropy_shortcut_is_refused_where_it_does_not_hold(monkeypatch):
 
 @pytest.mark.slow
 def test_paper_configurations_fast_against_full(tmp_path):
-    """Acceptance 1 on the paper study's hardest configurations (the elastic EI_oop + and GJ + rows
+    """On the paper study's hardest configurations (the elastic EI_oop + and GJ + rows
     moved most at shorter records), their nominal and one rigid pair, each run through the study by both methods
     from empty caches: ω_stab within 0.05 %, V_F within 0.1 m/s, every pitch derivative within
     0.2 % of the largest of its group, H within 0.5 % (of its largest entry per operating point)
-    on 0–20 Hz.  The whole 38-row table is in the issue's note."""
+    on 0–20 Hz.  The whole 38-row table is in docs/results.md."""
     from tmflutter.conventions import BLADE_MODELS
     from tmflutter.derivatives import PITCH_DERIVATIVES
     from tmflutter.io.hdf5 import read_transfer_matrix
-    from tmflutter.study.definition import Study, StudyInputs
+    from tmflutter.study.definition import StudyInputs
+    from tmflutter.study.kinds.sensitivity import paper_study
     from tmflutter.study.run import run_study
     inputs = StudyInputs.from_files("g5", pylon="pylon", aircraft="generic_turboprop")
-    paper = Study.named("paper", inputs.variants)
+    paper = paper_study(inputs.variants)
     wanted = {("nominal", "elastic"), ("EIoop_plus", "elastic"), ("GJ_plus", "elastic"), ("nominal", "rigid"),
               ("CMa_const_plus", "rigid")}
     chosen = tuple(c for c in paper.configurations if (c.variant, c.blades) in wanted)

@@ -16,7 +16,7 @@ from importlib.metadata import packages_distributions
 import pytest
 
 from support import ROOT
-from support import import_graph
+from support.references import import_graph
 
 IGNORE = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache",
                                 ".hypothesis", "sensitivity_quick", "sensitivity_paper", "results")

@@ -10,7 +10,7 @@ import tomllib
 import pytest
 
 from support import ROOT
-from support import import_graph
+from support.references import import_graph
 
 PACKAGE_DIR = ROOT / "tmflutter"
 
@@ -46,7 +46,7 @@ def _planted(tmp_path, module: str, line: str):
     ("tmflutter.study.run", "from ..identify import plan; plan._blade_mass(None)", "private name: tmflutter.study.run reads"),
     # other spellings of an upward import
     ("tmflutter.inputs.case", "import tmflutter.model.trim as trim", "upward import: tmflutter.inputs.case -> tmflutter.model.trim"),
-    ("tmflutter.io.hdf5", "from ..study import report", "upward import: tmflutter.io.hdf5 -> tmflutter.study.report"),
+    ("tmflutter.io.hdf5", "from ..study import outputs", "upward import: tmflutter.io.hdf5 -> tmflutter.study.outputs"),
     ("tmflutter.derivatives", "import importlib; importlib.import_module('tmflutter.cli')",
      "upward import: tmflutter.derivatives -> tmflutter.cli"),
 ])
@@ -79,6 +79,41 @@ def test_the_science_below_the_study_imports_no_mujoco():
         "print(sorted(m for m in ('mujoco', 'numba', 'llvmlite') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+# the commands that run MuJoCo (identifications, trims, blade and flap modes, the rotor's inertia of an
+# aircraft model, time-domain runs, studies); every other command post-processes files
+MUJOCO_COMMANDS = {"identify", "modes", "model", "timedomain", "sensitivity", "build_aircraft", "import_model"}
+
+
+def test_only_the_commands_that_run_mujoco_import_it():
+    """Through the import graph (imports inside functions included): the command modules of
+    derivatives, pylon, explain, aircraft and the exports, and the shared helpers, reach neither
+    MuJoCo's model nor the identification; the others may.  (The package's ``__init__`` imports every
+    command module for its parser: it is held to loading no MuJoCo at run time, above.)"""
+    graph = dict(import_graph.edges(PACKAGE_DIR), **{"tmflutter.cli": set()})
+    commands = {name.rsplit(".", 1)[1] for name in import_graph.modules(PACKAGE_DIR)
+                if name.startswith("tmflutter.cli.") and name != "tmflutter.cli.__main__"}
+    assert MUJOCO_COMMANDS < commands and "common" in commands
+    heavy = {}
+    for command in sorted(commands - MUJOCO_COMMANDS):
+        reach = import_graph.closure(graph, [f"tmflutter.cli.{command}"])
+        heavy[command] = sorted(m for m in reach if m.startswith(("tmflutter.model", "tmflutter.identify")))
+    assert heavy == {c: [] for c in heavy}
+    # and the commands that do run it reach it (the check can tell them apart)
+    for command in MUJOCO_COMMANDS:
+        assert any(m.startswith("tmflutter.model") for m in import_graph.closure(graph, [f"tmflutter.cli.{command}"]))
+
+
+def test_no_command_function_is_longer_than_40_lines():
+    """A command parses, calls the library and prints: every function of tmflutter/cli/ is short."""
+    import ast
+    long = []
+    for path in sorted((PACKAGE_DIR / "cli").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef) and node.end_lineno - node.lineno + 1 > 40:
+                long.append(f"{path.name}:{node.name} ({node.end_lineno - node.lineno + 1} lines)")
+    assert long == []
 
 
 def test_the_package_list_is_the_package_tree():

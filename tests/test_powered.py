@@ -1,4 +1,4 @@
-"""Powered operating points through the chain (SPEC §10): the collective trim at the windmilling
+"""Powered operating points through the chain (docs/operating-points.md): the collective trim at the windmilling
 collective is the windmilling identification; files record the trim (schema version 2) and the
 analyses take them; every hub, rotation sense and blade model with induced inflow mirrors."""
 

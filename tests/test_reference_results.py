@@ -2,7 +2,7 @@
 and elastic blades, the full method that made them) equal those the code wrote before the package was
 split into sub-packages (tests/reference/README.md) — to the last bit, or to 1e-12 where the order of
 a summation may differ between machines; and the quick study's CSV (the README's main job, since
-issue 17 made by the fast method) agrees with the full method's reference within issue 17's
+made by the fast method) agrees with the full method's reference within the fast method's
 tolerances."""
 
 import csv
@@ -39,7 +39,7 @@ ELASTIC_ATOL = 1e-9
 CHECKS_ATOL = 1e-12
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
-# The reference files are schema version 1; version 2 (SPEC §10) adds the trim kind and target,
+# The reference files are schema version 1; version 2 (docs/operating-points.md) adds the trim kind and target,
 # windmilling (NaN) here, and changes nothing else.
 VERSION_2_ADDITIONS = {"@trim": "windmilling", "trim_target": None, "trim_target@unit": "none (NaN)"}
 
@@ -92,7 +92,7 @@ def test_identification_file_equals_the_reference(blades, g5, tmp_path):
 def test_quick_study_csv_agrees_with_the_full_methods_reference(quick_study_dir):
     """The main job's CSV (fast method) against the reference the full method wrote: the same rows,
     whirl directions and flutter modes; ω_stab within 0.05 %, V_F within 0.1 m/s, every pitch
-    derivative within 0.2 % of the largest of its group (issue 17's acceptance 1), their changes
+    derivative within 0.2 % of the largest of its group (the fast method's tolerances, docs/theory.md#fast-identification), their changes
     against the nominal within twice that, the trimmed collective to 1e-6°."""
     out, proc = quick_study_dir
     assert proc.returncode == 0, proc.stderr

@@ -1,4 +1,4 @@
-"""An aircraft in modal coordinates (SPEC §6.2): the data type that the aircraft builder, the model
+"""An aircraft in modal coordinates (docs/models.md#the-generic-twin-turboprop): the data type that the aircraft builder, the model
 files and the flutter analysis hand each other (numpy only).
 
 Axes of the structural and aerodynamic model: x aft, y right, z up.  The propeller's hub frame is

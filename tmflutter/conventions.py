@@ -1,4 +1,4 @@
-"""Frames, signs and names that every stage shares (SPEC §2 and §8), each written once.
+"""Frames, signs and names that every stage shares (docs/conventions.md#frames-signs-and-units and docs/cli.md), each written once.
 
 Hub frame: x forward (against the free stream), y right, z down.  Hub motion is
 [x, y, z, φ, θ, ψ], the loads that the propeller exerts on the nacelle [Fx, Fy, Fz, Mx, My, Mz].
@@ -15,13 +15,13 @@ DOF_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 LOAD_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 ROTATIONS = ("clockwise", "counterclockwise")
 BLADE_MODELS = ("rigid", "elastic")
-# Aerodynamic models (SPEC §4, §10): the last adds induced inflow (steady BEM + Pitt–Peters) to
+# Aerodynamic models (docs/theory.md#strip-theory, docs/operating-points.md#induced-inflow): the last adds induced inflow (steady BEM + Pitt–Peters) to
 # the unsteady strip theory.
 AERO_MODELS = ("quasi-steady", "unsteady", "unsteady-inflow")
-# Trim kinds of an operating point (SPEC §10) and the field of the target each takes.
+# Trim kinds of an operating point (docs/operating-points.md) and the field of the target each takes.
 TRIM_KINDS = ("windmilling", "collective", "thrust", "power")
 TRIM_TARGET_FIELDS = {"collective": "collective_deg", "thrust": "thrust_N", "power": "shaft_power_W"}
-# Hub types (SPEC §9): blades clamped to the hub, a flap hinge per blade, a two-axis gimbal.
+# Hub types (docs/hubs.md#hub-types): blades clamped to the hub, a flap hinge per blade, a two-axis gimbal.
 HUB_TYPES = ("rigid", "articulated", "gimbal")
 # Names of propellers, variants and studies: they become file names and MJCF attributes.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]{1,64}")
@@ -77,11 +77,11 @@ def root_frequency_hz(p: np.ndarray) -> np.ndarray:
 
 
 def root_damping_ratio(p: np.ndarray) -> np.ndarray:
-    """Damping ratio −Re p/|p| of roots p (positive: stable; SPEC §8)."""
+    """Damping ratio −Re p/|p| of roots p (positive: stable; docs/conventions.md#damping-conventions)."""
     return -p.real / np.maximum(np.abs(p), 1e-300)
 
 
-# Damping conventions of outputs (SPEC §12): tmflutter's ζ and Nastran's g, of opposite sign.
+# Damping conventions of outputs (docs/conventions.md#damping-conventions): tmflutter's ζ and Nastran's g, of opposite sign.
 DAMPING_CONVENTIONS = {"zeta": "zeta = -Re p/|p| (positive: stable)",
                        "g": "g = 2 Re p/Im p (Nastran's; positive: unstable)"}
 

@@ -1,4 +1,4 @@
-"""Propeller derivatives (Rodden–Rose normalization, SPEC §3) from an identified H(iω).
+"""Propeller derivatives (Rodden–Rose normalization, docs/conventions.md#propeller-derivatives) from an identified H(iω).
 
 With q∞ = ½ρV², S = πR², D = 2R and rates made non-dimensional by R/V,
 

@@ -30,7 +30,7 @@ MASS_PER_LENGTH_KG_M = (1e-6, 1e4)
 STIFFNESS_N_M2 = (1e-6, 1e11)
 HUB_MASS_KG = (1e-6, 1e5)
 HUB_INERTIA_KG_M2 = (1e-9, 1e5)
-# Flapping hubs (SPEC §9).  δ3 beyond ±80° makes tan δ3 > 5.7: a pitch-flap coupling that no
+# Flapping hubs (docs/hubs.md#hub-types).  δ3 beyond ±80° makes tan δ3 > 5.7: a pitch-flap coupling that no
 # rotor has (the flap would feather the blade to stall at a few degrees).  Precone beyond ±20° is a
 # coning no propeller is built with.  The spring and damper bounds are above any rotor's.
 DELTA3_DEG = (-80.0, 80.0)
@@ -38,7 +38,7 @@ PRECONE_DEG = (-20.0, 20.0)
 FLAP_SPRING_N_M_PER_RAD = (0.0, 1e10)
 FLAP_DAMPING_N_M_S_PER_RAD = (0.0, 1e8)
 COLLECTIVE_RAD = (-0.5 * math.pi, 0.5 * math.pi)
-# Powered trims (SPEC §10): targets within what a 100 m rotor could carry (1e8 N, 1e10 W).
+# Powered trims (docs/operating-points.md): targets within what a 100 m rotor could carry (1e8 N, 1e10 W).
 THRUST_N = (-1e8, 1e8)
 SHAFT_POWER_W = (-1e10, 1e10)
 # The linear polar holds up to a stated section angle of attack (the default ±15°, near the stall of

@@ -18,7 +18,7 @@ from .errors import InputError
 from .limits import (AIRSPEED_M_S, COLLECTIVE_RAD, DENSITY_KG_M3, RADIUS_M, ROTOR_INERTIA_KG_M2, ROTOR_MASS_KG,
                      ROTOR_SPEED_RAD_S, TRANSFER_MATRIX_ENTRY, check_range, is_number)
 
-# Self-check limits (issue 2): relative change of H with the second pulse amplitude, and the
+# Self-check limits (docs/theory.md#identification): relative change of H with the second pulse amplitude, and the
 # disagreement of the rotor symmetry pairs of the derivatives.
 LINEARITY_LIMIT = 0.01
 ISOTROPY_LIMIT = 0.02
@@ -62,7 +62,7 @@ class TransferMatrix:
     software_version, created_utc, inputs_sha256 : str
         Provenance.
     trim : str
-        The trim kind of every operating point (SPEC §10).
+        The trim kind of every operating point (docs/operating-points.md).
     trim_target : (n_op,) float or None
         Its target per operating point in SI units (collective [rad], thrust [N], shaft power [W]);
         NaN (or None: all NaN) for windmilling.

@@ -1,4 +1,4 @@
-"""Calibrate the semi-span wing of aircraft/wingtip_semispan.toml to SPEC §11's modes.
+"""Calibrate the semi-span wing of aircraft/wingtip_semispan.toml to the modes of docs/models.md#the-wingtip-propeller-on-a-semi-span-wing.
 
     python aircraft/design/wingtip_calibration.py
 

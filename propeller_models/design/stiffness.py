@@ -5,7 +5,7 @@
 EI_oop, EI_ip = 4 EI_oop and GJ taper with chord⁴ (constant thickness ratio) and are tabulated at
 seven stations; their scales are solved so that the blade clamped at its root has its first
 out-of-plane bending mode at F_OOP_HZ and its first torsion mode at F_TORSION_HZ.  Prints the TOML
-lines of the [blade.elastic] table.  G5's (SPEC §4): ``g5.toml 62 180``.
+lines of the [blade.elastic] table.  G5's (docs/models.md#g5-the-reference-propeller): ``g5.toml 62 180``.
 """
 
 import sys

@@ -16,7 +16,7 @@ from tmflutter.io.hdf5 import read_aircraft_model
 from support import AIRCRAFT_MODEL as MODEL
 from support import AIRCRAFT_PARAMETERS as PARAMETERS
 from support import G5, cases
-from support.loads_kernel import loads_kernel_pk
+from support.references.loads_kernel import loads_kernel_pk
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +80,7 @@ def test_regenerating_the_model_reproduces_the_file(model, tmp_path):
 
 
 def test_zero_airspeed_gives_the_in_vacuo_modes(model):
-    """Acceptance 3: at V = 0 the roots are those of the structure alone (with the turning rotors'
+    """At V = 0 the roots are those of the structure alone (with the turning rotors'
     gyroscopic coupling and the structural damping)."""
     result = aircraft_flutter(model, np.array([0.0, 1e-6]))
     elastic = ~model.rigid
@@ -93,7 +93,7 @@ def test_zero_airspeed_gives_the_in_vacuo_modes(model):
 
 
 def test_zero_transfer_matrix_leaves_the_bare_aircraft(model, g5_speeds):
-    """Acceptance 4: an exactly zero propeller H changes nothing (to 1e-10)."""
+    """An exactly zero propeller H changes nothing (to 1e-10)."""
     zero = replace(g5_speeds, H=np.zeros_like(g5_speeds.H))
     speeds = np.arange(40.0, 170.0, 5.0)
     bare, with_zero = aircraft_flutter(model, speeds), aircraft_flutter(model, speeds, zero)
@@ -166,7 +166,7 @@ def _first_modes(model, n):
 
 
 def test_against_loads_kernel_aircraft(model):
-    """Acceptance 1 on the bare aircraft, its 26 lowest modes (to 26 Hz: the engine, wing, fuselage
+    """On the bare aircraft, its 26 lowest modes (to 26 Hz: the engine, wing, fuselage
     and tail modes of the whirl range; Loads Kernel needs ~1 s for them against ~20 s per speed for
     all 50): every tracked mode's frequency to 0.5 % and damping to 0.005 (measured 0.08 % and
     0.0003).  Loads Kernel's table starts at the first non-zero k (it divides by k)."""

@@ -9,8 +9,8 @@ import pytest
 from tmflutter.analysis.aircraft.fem import StickModel
 from tmflutter.analysis.flutter import AerodynamicLoads, FrequencyTable, ReducedFrequencyTable, pk_sweep
 
-from support import goland
-from support.loads_kernel import loads_kernel_pk
+from support.references import goland
+from support.references.loads_kernel import loads_kernel_pk
 
 
 def cantilever(n, rotary=1e-3):
@@ -62,7 +62,7 @@ def _sweep(wing, speeds, extra=None):
 
 
 def test_goland_wing_flutter(wing):
-    """Acceptance 2: doublet lattice + spline + p-k reproduce Goland's 137.2 m/s, 70.7 rad/s to 3 %
+    """Doublet lattice + spline + p-k reproduce Goland's 137.2 m/s, 70.7 rad/s to 3 %
     (measured: 137.7 m/s, 70.1 rad/s)."""
     sweep = _sweep(wing, np.arange(60.0, 180.0, 1.0))
     V_F, f_F, mode = sweep.flutter_point()
@@ -72,7 +72,7 @@ def test_goland_wing_flutter(wing):
 
 
 def test_zero_airspeed_gives_the_in_vacuo_modes(wing):
-    """Acceptance 3."""
+    """The same with a propeller whose H is exactly zero."""
     modes, _ = wing
     sweep = _sweep(wing, np.array([0.0, 1e-6]))
     np.testing.assert_allclose(sweep.frequency_hz[0] * 2 * math.pi, modes.omega_rad_s, rtol=1e-10)
@@ -80,7 +80,7 @@ def test_zero_airspeed_gives_the_in_vacuo_modes(wing):
 
 
 def test_zero_propeller_term_changes_nothing(wing):
-    """Acceptance 4: an exactly zero propeller term leaves the sweep unchanged to 1e-10."""
+    """An exactly zero propeller term leaves the sweep unchanged to 1e-10."""
     modes, _ = wing
     n = len(modes.omega_rad_s)
     zero = FrequencyTable(np.linspace(0, 2 * math.pi * 60, 121), np.zeros((121, n, n), complex))
@@ -90,7 +90,7 @@ def test_zero_propeller_term_changes_nothing(wing):
 
 
 def test_against_loads_kernel(wing):
-    """Acceptance 1 (on the Goland wing): the project's p-k and Loads Kernel's PKMethodRodden on the
+    """On the Goland wing: the project's p-k and Loads Kernel's PKMethodRodden on the
     same M, D, K and Q_hh agree on every tracked mode's frequency to 0.5 % and damping to 0.005
     over the speed range, and on the flutter speed to 0.5 %.  Loads Kernel interpolates Q_hh
     linearly in k: the k table is refined 8× by our spline for both, so both see the same loads.

@@ -1,4 +1,4 @@
-"""Issue 18: the flutter-point sensitivities against central finite differences (each derivative
+"""The flutter-point sensitivities against central finite differences (each derivative
 perturbed in H as its linear fit carries it, the flutter point solved again), and the
 decomposition of a change against a reference."""
 
@@ -51,7 +51,7 @@ def _pylon_against_differences(tm, model, names):
 
 @pytest.mark.parametrize("blades", ["rigid", "elastic"])
 def test_pylon_vertex_gradient_against_finite_differences(blades):
-    """Acceptance 1, pylon: ∂ω_stab/∂C_k of all 16 derivatives equal the central differences of the
+    """Pylon: ∂ω_stab/∂C_k of all 16 derivatives equal the central differences of the
     re-solved vertex to 1 % (measured: 2e-6 rigid)."""
     tm = read_transfer_matrix(REFERENCE / f"g5_{blades}_unsteady.h5")
     model = PylonModel.from_toml(None)
@@ -62,7 +62,7 @@ def test_pylon_vertex_gradient_against_finite_differences(blades):
 @pytest.mark.parametrize("hub", ["g5_articulated", "g5_gimbal"])
 def test_the_gradient_holds_on_flapping_hubs(hub):
     """The pylon vertex's gradient for the pitch derivatives of G5 on an articulated hub and on a
-    gimbal (SPEC §9; the derivatives summarize the hub's flapping H as they do a rigid hub's)
+    gimbal (docs/hubs.md#hub-types; the derivatives summarize the hub's flapping H as they do a rigid hub's)
     against the central differences of the re-solved vertex, to 1 %."""
     from tmflutter.inputs.propeller import load_propeller
     from support import ROOT
@@ -79,7 +79,7 @@ def five_airspeeds(request, g5):
 
 
 def test_aircraft_flutter_speed_gradient_against_finite_differences(five_airspeeds):
-    """Acceptance 1, aircraft: ∂V_F/∂C_k of the pitch derivatives (the same ΔC_k at every airspeed)
+    """Aircraft: ∂V_F/∂C_k of the pitch derivatives (the same ΔC_k at every airspeed)
     equal the central differences of the re-solved flutter speed to 1 % (measured: 1.3e-6 rigid)."""
     tm = five_airspeeds
     aircraft = read_aircraft_model(None)

@@ -1,4 +1,4 @@
-"""A user's modal model in (issue 16): the generic twin written as OUTPUT4 matrices and imported
+"""A user's modal model in (docs/exchange.md): the generic twin written as OUTPUT4 matrices and imported
 back — the same matrices and flutter speed, in SI and in mm-t-s, ASCII and binary; the same aircraft
 given in non-unit, coupled generalized coordinates; the shipped example; bad imports refused."""
 
@@ -57,7 +57,7 @@ def _rel(a, b):
 
 @pytest.mark.parametrize("binary", [False, True])
 def test_the_twin_round_trips_through_output4(tmp_path, twin, rotor, g5_around_flutter, twin_V_F, binary):
-    """Acceptance 1: written and read back, the matrices are the model's to 1e-12 (17 digits in
+    """Written and read back, the matrices are the model's to 1e-12 (17 digits in
     ASCII, the bits in binary), the imported model equals the file it came from, and V_F to 1e-9."""
     op4, toml = export_modal_model(twin, tmp_path, "twin", binary=binary)
     written = modal_model_matrices(twin)
@@ -148,7 +148,7 @@ def _edited(tmp_path, twin, pattern, replacement, matrices=None):
     (r"^axes = .*", "axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]", None, "right-handed"),
 ])
 def test_bad_imports_are_refused(tmp_path, twin, capsys, pattern, replacement, matrices, message):
-    """Acceptance 6: a matrix name missing from the file, an unknown unit system, a hub grid not in
+    """A matrix name missing from the file, an unknown unit system, a hub grid not in
     the shapes, sizes that disagree between M, K and Q_hh, bad hub axes — one line, exit 2, no
     output file."""
     toml = _edited(tmp_path, twin, pattern, replacement, matrices)
@@ -170,12 +170,12 @@ def test_a_truncated_matrix_file_is_refused(tmp_path, twin, capsys):
 
 
 def test_the_f06_flutter_summary(tmp_path, twin, g5_around_flutter, capsys):
-    """Acceptance 3: `aircraft --f06` writes one FLUTTER SUMMARY block per tracked mode (method PK,
+    """`aircraft --f06` writes one FLUTTER SUMMARY block per tracked mode (method PK,
     the model's Mach number, density ratio to 1.225 kg/m³) that the tests' own f06 reader parses;
     its DAMPING is g = 2 Re p / Im p of our roots, sign included (positive where ζ < 0), its KFREQ
     ω c_ref / (2V); `--damping g` gives the JSON in g and names the convention."""
     import json
-    from support.f06_reader import read_flutter_summary
+    from support.references.f06_reader import read_flutter_summary
     from tmflutter.io.hdf5 import write_transfer_matrix
     h5 = tmp_path / "g5.h5"
     write_transfer_matrix(h5, g5_around_flutter)
@@ -207,11 +207,11 @@ def test_the_f06_flutter_summary(tmp_path, twin, g5_around_flutter, capsys):
 
 @pytest.mark.parametrize("rotation", ["clockwise", "counterclockwise"])
 def test_dmig_export_rebuilds_the_pylon_vertex(tmp_path, g5, rotation):
-    """Acceptance 4: `export-nastran` writes KPk = −H0, BPk = −H1 per airspeed; read back by the
+    """`export-nastran` writes KPk = −H0, BPk = −H1 per airspeed; read back by the
     tests' own bulk-data reader and put into the pylon problem as H = −K − iω B, they give the
     vertex ω_stab of the same H's linear fit to 1e-6 (10 significant digits on the cards); with
     --gyroscopic the B entries R2–R3 carry ±σ I_x Ω on top."""
-    from support.bulk_data_reader import cards, dmig_matrices
+    from support.references.bulk_data_reader import cards, dmig_matrices
     from tmflutter.analysis.pylon import find_f_stab
     from tmflutter.conventions import angular_momentum
     from tmflutter.inputs.pylon import PylonModel
@@ -272,13 +272,13 @@ propeller = "g5"
 
 
 def test_a_loads_kernel_model_file_gives_loads_kernel_s_flutter_point(tmp_path, capsys):
-    """Acceptance 5: a small Loads Kernel model file in its documented layout (written by Loads
+    """A small Loads Kernel model file in its documented layout (written by Loads
     Kernel's own dump_hdf5: a rigid wing on plunge and pitch springs, coupled non-unit mass,
     panelaero AICs) imports from the command line, and our p-k on the imported model gives the flutter
     speed and frequency of Loads Kernel's PKMethodRodden run on the same file (its own reading and
     Qhh assembly) to 0.5 %.  The hub moves in plunge and pitch only, so the rotor adds no
     gyroscopic term that Loads Kernel would not see."""
-    from support.loads_kernel import loads_kernel_pk_of_file, write_two_dof_wing_model
+    from support.references.loads_kernel import loads_kernel_pk_of_file, write_two_dof_wing_model
     write_two_dof_wing_model(tmp_path / "model.hdf5")
     (tmp_path / "wing.toml").write_text(LK_TOML)
     out = tmp_path / "wing.h5"
@@ -299,7 +299,7 @@ def test_a_loads_kernel_model_file_gives_loads_kernel_s_flutter_point(tmp_path, 
 
 
 def test_a_loads_kernel_file_without_its_mass_case_is_refused(tmp_path, capsys):
-    from support.loads_kernel import write_two_dof_wing_model
+    from support.references.loads_kernel import write_two_dof_wing_model
     write_two_dof_wing_model(tmp_path / "model.hdf5")
     (tmp_path / "wing.toml").write_text(LK_TOML.replace('mass = "M1"', 'mass = "M9"'))
     assert main(["import-model", str(tmp_path / "wing.toml"), "-o", str(tmp_path / "w.h5")]) == 2

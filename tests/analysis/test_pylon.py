@@ -34,7 +34,7 @@ def test_shipped_pylon_file_is_spec(g5):
 @pytest.mark.parametrize("f_pitch, f_yaw", [(3.0, 3.0), (5.0, 5.0), (8.0, 6.0), (12.0, 15.0), (1.0, 10.0),
                                             (2.05, 5.0), (1.87, 5.0), (3.73, 1.87)])
 def test_pk_equals_direct_quadratic_solution_for_quasi_steady_loads(g5_unsteady, f_pitch, f_yaw, damping):
-    """Acceptance 1: loads linear in motion and rate make every root of
+    """Loads linear in motion and rate make every root of
     p² M + p (C + G − Q1) + (K − Q0) = 0 a p-k root; the two tracked modes must be two distinct ones
     of them, converged — also damped, anisotropic and next to the divergence boundary."""
     tm = quasi_steady_copy(g5_unsteady)
@@ -57,7 +57,7 @@ def test_pk_equals_direct_quadratic_solution_for_quasi_steady_loads(g5_unsteady,
 
 
 def test_without_air_the_gyroscopic_whirl_frequencies(g5_unsteady):
-    """Acceptance 2: isotropic supports, no air: ω = (±I_xΩ + √((I_xΩ)² + 4IK))/(2I), forward above
+    """Isotropic supports, no air: ω = (±I_xΩ + √((I_xΩ)² + 4IK))/(2I), forward above
     backward, undamped."""
     tm = g5_unsteady
     model = PylonModel()
@@ -81,7 +81,7 @@ def _synthetic_derivatives(rng):
 
 
 def test_generalized_aerodynamics_match_the_pivot_formulas(g5_unsteady):
-    """Acceptance 3: from propeller derivatives to pivot moments.  H is built from the derivatives
+    """From propeller derivatives to pivot moments.  H is built from the derivatives
     (hub translations as flow angles: ż acts like θ = ż/V, ẏ like ψ = −ẏ/V); Tᵀ H T must equal the
     textbook pivot matrices, written out by hand with θ_eff = θ − aθ̇/V, ψ_eff = ψ − aψ̇/V:
         M_θ = q∞S [D (Cmθ θ_eff + Cmψ ψ_eff + (Cmq θ̇ + Cmr ψ̇) R/V) − a (Czθ θ_eff + … )]
@@ -130,7 +130,7 @@ def test_static_divergence_boundary_is_the_aerodynamic_stiffness(g5_unsteady):
 
 
 def test_f_stab_is_grid_independent(g5, g5_unsteady):
-    """Acceptance 4: ω_stab moves < 0.1 % when the map grid or the frequency table of H is refined."""
+    """Ω_stab moves < 0.1 % when the map grid or the frequency table of H is refined."""
     prop, settings = g5
     model = PylonModel()
     base = find_f_stab(g5_unsteady, model)

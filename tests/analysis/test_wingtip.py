@@ -1,4 +1,4 @@
-"""The wingtip case (SPEC §11, issue 15): the semi-span wing with its tip nacelle from the same
+"""The wingtip case (docs/models.md#the-wingtip-propeller-on-a-semi-span-wing): the semi-span wing with its tip nacelle from the same
 builder as the twin, its modes against the published targets, labelled from the mode shapes, and
 the nacelle stiffness scale."""
 
@@ -28,7 +28,7 @@ def model():
 
 def test_first_four_modes_on_the_published_targets(model):
     """The four lowest modes are the wing's out-of-plane, in-plane, second out-of-plane and torsion
-    modes, each within 5 % of SPEC §11; clamped: no rigid-body mode; one hub."""
+    modes, each within 5 % of docs/models.md#the-wingtip-propeller-on-a-semi-span-wing; clamped: no rigid-body mode; one hub."""
     assert not np.any(model.rigid) and model.hub_names == ("hub",)
     assert list(model.labels[:4]) == list(TARGETS_HZ)
     for f, (label, target) in zip(model.frequency_hz[:4], TARGETS_HZ.items()):
@@ -78,11 +78,11 @@ def test_a_bad_nacelle_scale_is_refused(tmp_path, capsys, scale):
 
 
 def test_the_bare_wing_against_loads_kernel():
-    """Acceptance 2: the semi-span wing alone (no nacelle, no propeller) through the same chain —
+    """The semi-span wing alone (no nacelle, no propeller) through the same chain —
     its FE modes, panelaero's doublet lattice and spline (root a plane of symmetry) and our p-k —
     against Loads Kernel's PKMethodRodden on the same M, D, K and Q_hh: flutter speed to 0.5 %.
     Both see Q_hh on the same 8× refined k table (Loads Kernel interpolates linearly in k)."""
-    from support.loads_kernel import loads_kernel_pk
+    from support.references.loads_kernel import loads_kernel_pk
     from tmflutter.analysis.aircraft.build import semispan_wing_alone
     from tmflutter.analysis.flutter import AerodynamicLoads, ReducedFrequencyTable, pk_sweep
     modes, aero, table = semispan_wing_alone(PARAMETERS)
@@ -137,7 +137,7 @@ def _pylon_limit_parameters(tmp_path, rotor, f_pitch, f_yaw, rotation):
 
 @pytest.mark.parametrize("rotation", ["clockwise", "counterclockwise"])
 def test_rigid_wing_limit_is_the_pylon_model(tmp_path, g5, rotation):
-    """Acceptance 4: with the wing rigid, its aerodynamics off and the nacelle made the pylon model
+    """With the wing rigid, its aerodynamics off and the nacelle made the pylon model
     (pivot, inertia, mount frequencies), the aircraft p-k's whirl roots at 142 m/s are `pylon --at`'s
     at the same support frequencies to 1e-4, whirl direction included, for both rotation senses — a
     check of the hub mode shapes, the axes and the gyroscopic terms of the aircraft coupling."""
@@ -183,7 +183,7 @@ def _hub_circling(model, p, vector):
 
 @pytest.mark.parametrize("rotation", ["clockwise", "counterclockwise"])
 def test_without_rotation_only_the_wing_with_rotation_the_whirl(tmp_path, rotation):
-    """Acceptance 3 on weakened (5 %) mounts, propeller aerodynamics off: without rotation (no
+    """On weakened (5 %) mounts, propeller aerodynamics off: without rotation (no
     gyroscopic coupling, zero H) the p-k roots are the bare wing-and-nacelle's and the engine modes do
     not whirl (the hub's axis swings in a plane); with the rotor turning the engine modes become
     whirl modes, the lower backward and the upper forward, by the library's whirl formula and by the
@@ -254,7 +254,7 @@ def _twin_limit_parameters(tmp_path, rotor, f_pitch, f_yaw):
 
 
 def test_the_twin_s_hubs_in_the_rigid_airframe_limit_are_two_pylon_models(tmp_path, g5):
-    """Acceptance 4, the generic twin's half: its airframe made nearly rigid and immovable (100 times
+    """The generic twin's half: its airframe made nearly rigid and immovable (100 times
     the mass, 1e4 the stiffness: the builder's limits stop more), its aerodynamics off and each nacelle made the pylon model, the four
     engine roots of the aircraft p-k at 142 m/s are `pylon --at`'s two, each once per hub pair
     (symmetric and antisymmetric) to 1e-4, with the pylon's whirl direction at both hubs — a check

@@ -41,7 +41,7 @@ def test_variants_cover_spec(variants, g5):
     prop, _ = g5
     rigid = [v for v in variants.values() if "rigid" in v.blades]
     elastic = [v for v in variants.values() if "elastic" in v.blades]
-    assert (len(rigid), len(elastic)) == (17, 23)  # SPEC §5's 16 and 22, and the geometric sweep (issue 18)
+    assert (len(rigid), len(elastic)) == (17, 23)  # docs/models.md#blade-parameter-variants: 16 and 22, and the geometric sweep
     names = {f"{p}_{k}_{s}" for p in ("CLa", "CL0", "CMa") for k in ("const", "grad") for s in ("plus", "minus")}
     names |= {"nominal", "CD0_const_plus", "CD0_grad_plus", "sweep_plus", "sweep_geometric_plus"}
     names |= {f"{p}_{s}" for p in ("EIoop", "EIip", "GJ") for s in ("plus", "minus")}

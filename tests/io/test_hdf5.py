@@ -1,4 +1,4 @@
-"""Transfer-matrix files: every SPEC §7 field readable with plain h5py, refusal of foreign files."""
+"""Transfer-matrix files: every docs/files.md#transfer-matrix-files field readable with plain h5py, refusal of foreign files."""
 
 import h5py
 import numpy as np

@@ -10,7 +10,7 @@ from tmflutter.errors import FileFormatError
 from tmflutter.io.output4 import output4_bytes, read_output4, write_output4
 
 from support import ROOT
-from support import output4_reference as ref
+from support.references import output4_reference as ref
 
 MINIMAL = ROOT / "aircraft" / "examples" / "minimal.op4"
 

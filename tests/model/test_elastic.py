@@ -40,7 +40,7 @@ def _mode(modes, label):
 
 
 def test_uniform_cantilever_matches_euler_bernoulli(g5):
-    """Acceptance 1: 1.875² to 1 %, 4.694² to 3 %, first torsion to 1 %."""
+    """1.875² to 1 %, 4.694² to 3 %, first torsion to 1 %."""
     prop, settings = g5
     EI, GJ, chord, mass = 2.0e4, 3.0e3, 0.2, 3.0
     p = uniform_blade(prop, EI, GJ, chord, mass)
@@ -55,7 +55,7 @@ def test_uniform_cantilever_matches_euler_bernoulli(g5):
 
 
 def test_g5_blade_against_finite_elements(g5):
-    """Acceptance 1: the tapered G5 blade's first three bending frequencies (oop1, ip1, oop2) agree
+    """The tapered G5 blade's first three bending frequencies (oop1, ip1, oop2) agree
     with the finite-element beam to 2 %; its first non-rotating oop bending is 62 Hz ± 1 %; its
     first torsion is above 150 Hz."""
     prop, settings = g5
@@ -90,7 +90,7 @@ def test_stiffness_variants_scale_their_modes(g5, variants, variant, label, fact
 
 
 def test_rotating_flap_frequency_follows_centrifugal_stiffening(g5):
-    """Acceptance 2: first flap frequency of a uniform rotating blade, ω² = ω0² + K Ω², against the
+    """First flap frequency of a uniform rotating blade, ω² = ω0² + K Ω², against the
     finite-element beam with centrifugal tension (root at 0.3 m), to 2 % over 0–2000 rpm."""
     prop, settings = g5
     EI, mass = 3.0e3, 3.0
@@ -110,7 +110,7 @@ def test_rotating_flap_frequency_follows_centrifugal_stiffening(g5):
 
 
 def test_gyroscopic_moment_with_elastic_blades(g5):
-    """Acceptance 3: no air, constant pitch rate: mean yaw moment σ I_x Ω q to 1e-3."""
+    """No air, constant pitch rate: mean yaw moment σ I_x Ω q to 1e-3."""
     prop, settings = g5
     cm = build_model(prop, 30 * DEG_TO_RAD, "elastic", settings)
     dt, q = cm.timestep_s, 0.1
@@ -130,7 +130,7 @@ def _stiffened(prop, factor):
 
 
 def test_elastic_identification_self_checks(g5_elastic):
-    """Acceptance 4: linearity and isotropy pass; the blades deform at trim (collective changes)."""
+    """Linearity and isotropy pass; the blades deform at trim (collective changes)."""
     assert g5_elastic.linearity_error[0] < 0.01
     assert g5_elastic.isotropy_error[0] < 0.02
     assert g5_elastic.blades == "elastic"
@@ -138,7 +138,7 @@ def test_elastic_identification_self_checks(g5_elastic):
 
 
 def test_stiff_elastic_blades_approach_rigid(g5, g5_unsteady, g5_elastic):
-    """Acceptance 4: with all stiffnesses × 100 the elastic derivatives approach the rigid ones to
+    """With all stiffnesses × 100 the elastic derivatives approach the rigid ones to
     1 % (of each derivative, or of the largest of its group for the small ones), and the remaining
     difference is the compliance-linear 1/100 of the elastic one."""
     prop, settings = g5
@@ -154,7 +154,7 @@ def test_stiff_elastic_blades_approach_rigid(g5, g5_unsteady, g5_elastic):
 
 
 def test_design_script_reproduces_the_g5_tables():
-    """Regenerating the stiffness tables gives what g5.toml holds (SPEC §4: 62 Hz, EI_ip = 4 EI_oop)."""
+    """Regenerating the stiffness tables gives what g5.toml holds (docs/models.md#g5-the-reference-propeller: 62 Hz, EI_ip = 4 EI_oop)."""
     import subprocess
     import sys
     import tomllib

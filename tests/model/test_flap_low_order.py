@@ -20,7 +20,7 @@ from tmflutter.inputs.pylon import MapSettings, PylonModel
 from tmflutter.model.flap import flap_modes, flap_properties
 from tmflutter.model.mjmodel import build_model
 
-from support import flapping_rotor as fr
+from support.references import flapping_rotor as fr
 
 HINGE_RADIUS_M = 0.12
 # MuJoCo's section inertia across the chord, as a fraction of the one along it (the pipeline's
@@ -72,7 +72,7 @@ def articulated(case: FlapCase):
 
 
 def low_order_pylon() -> fr.Pylon:
-    """The model's pylon from the shipped pylon file (SPEC §6.1)."""
+    """The model's pylon from the shipped pylon file (docs/theory.md#the-simplified-pylon-model)."""
     model = PylonModel.from_toml(None)
     assert model.pitch_inertia_kg_m2 == model.yaw_inertia_kg_m2
     return fr.Pylon(model.pivot_distance_m, model.pitch_inertia_kg_m2, model.damping_ratio)
@@ -99,7 +99,7 @@ def pipeline():
 # The model against closed forms
 
 def test_windmilling_trim_is_30_degrees_at_zero_angle_of_attack():
-    """SPEC §4: the twist puts every section at zero angle of attack with +30° collective; the
+    """docs/models.md#g5-the-reference-propeller: the twist puts every section at zero angle of attack with +30° collective; the
     model's own zero-torque trim finds it, so lift, thrust and coning vanish at the trim."""
     prop, _ = load_propeller("g5_articulated")
     collective = fr.windmill_collective_rad(prop, prop.reference)
@@ -143,7 +143,8 @@ def test_flap_mass_properties(e, collective_deg):
 
 @pytest.mark.parametrize("case", CASES, ids=str)
 def test_flap_frequencies_without_air(case):
-    """No air, pylon held: the nonlinear kinematics' rotating flap frequency is SPEC §9's
+    """No air, pylon held: the nonlinear kinematics' rotating flap frequency is the formula's of
+    docs/hubs.md#flap-frequency-and-damping
     ω_β² = Ω²(1 + e S_β/I_β) + K_β/I_β, and the fixed-frame cyclic roots sit at
     −ζω_β ± i(ω_d ± Ω), ω_d = ω_β √(1 − ζ²) (at (ν_β ± 1)Ω without a damper)."""
     prop, _ = articulated(case)
@@ -226,7 +227,7 @@ def test_clamped_aerodynamics_equal_the_independent_strip_theory():
     """With the pivot at the hub (a = 0) and the blades clamped, the model's aerodynamic stiffness
     and damping on [θ, ψ] are the hub moments of ``independent_strip_theory`` (nonlinear strip theory
     on a tilted, turning hub, differentiated numerically): My and Mz per θ, ψ, q, r."""
-    from support import independent_strip_theory
+    from support.references import independent_strip_theory
 
     prop, _ = load_propeller("g5")
     op = prop.reference
@@ -247,7 +248,7 @@ def test_clamped_aerodynamics_equal_the_independent_strip_theory():
 @pytest.mark.parametrize("e, spring", [(0.0, 0.0), (HINGE_RADIUS_M, 3749.75)])
 def test_section_inertia_explains_mujoco_flap_frequency(e, spring):
     """MuJoCo's blades carry each section's mass spread along its chord (k = 0.25 c) and across it;
-    that lowers the rotating flap frequency below SPEC §9's formula (the centrifugal stiffness of a
+    that lowers the rotating flap frequency below the formula of docs/hubs.md#flap-frequency-and-damping (the centrifugal stiffness of a
     body is Ω²(I_x − I_r), its flap inertia I_t): ν_β = 0.99827 instead of 1 on hinges at the centre.
     The slow reference with the same section inertia gives MuJoCo's ν_β (``flap_modes``)."""
     prop, settings = load_propeller("g5_articulated")
@@ -278,7 +279,7 @@ def lift_flap_moment_per_pitch(prop, collective_rad: float) -> float:
 
 @pytest.mark.parametrize("delta3_deg", [15.0, 30.0, -15.0])
 def test_positive_delta3_is_an_aerodynamic_flap_spring(delta3_deg):
-    """SPEC §9's δ3 pitches a forward-flapped blade down; at the zero-lift windmilling trim that
+    """the δ3 of docs/hubs.md#hub-types pitches a forward-flapped blade down; at the zero-lift windmilling trim that
     gives the flap an aerodynamic spring K_δ(δ3) − K_δ(0) = tan δ3 ∂M_β/∂ϑ (the lift slope, not
     the trim lift: no lift is needed), positive for δ3 > 0, raising the in-air flap frequency
     (strip midpoints against the exact integral: 4e-4)."""

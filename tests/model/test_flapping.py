@@ -1,4 +1,4 @@
-"""Flapping hubs (SPEC §9): the articulated and gimballed rotor's flap dynamics in MuJoCo against
+"""Flapping hubs (docs/hubs.md#hub-types): the articulated and gimballed rotor's flap dynamics in MuJoCo against
 the classical closed forms, the stiff limit against the rigid hub, and the identification of every
 configuration (blade model, rotation sense, aerodynamic model) with its self-checks."""
 
@@ -59,7 +59,7 @@ def line_mass_properties(prop, e):
 
 def classical_flap(prop, e, K, precone):
     """The coning β0 of the static balance K (β0 − β_p) + Ω² (I_β sin β0 cos β0 + e S_β sin β0) = 0 and
-    ν_β from ω_β² = Ω² (cos 2β0 + (e S_β/I_β) cos β0) + K/I_β (SPEC §9), line-mass blade."""
+    ν_β from ω_β² = Ω² (cos 2β0 + (e S_β/I_β) cos β0) + K/I_β (docs/hubs.md#flap-frequency-and-damping), line-mass blade."""
     I, S = line_mass_properties(prop, e)
 
     def balance(b):
@@ -73,7 +73,7 @@ def classical_flap(prop, e, K, precone):
 @pytest.mark.parametrize("K", [0.0, 3777.0, 20000.0])
 @pytest.mark.parametrize("precone_deg", [0.0, 8.0])
 def test_articulated_flap_frequency_matches_the_classical_formula(articulated, e, K, precone_deg):
-    """Acceptance 1: no air, turning — ν_β and the coning of MuJoCo's articulated rotor against the
+    """No air, turning — ν_β and the coning of MuJoCo's articulated rotor against the
     closed form with the line-mass blade (≤ 0.5 %; MuJoCo's blade also spreads each section's mass
     over its chord, which moves ν_β by 0.15–0.2 %)."""
     prop, settings = articulated
@@ -102,7 +102,7 @@ def test_flap_damper_gives_its_damping_ratio(articulated):
 
 @pytest.mark.parametrize("hub", ["articulated", "gimbal"])
 def test_fixed_frame_whirl_frequencies_are_nu_plus_minus_one(articulated, gimbal, hub):
-    """Acceptance 1: a cyclic flap displacement of the turning rotor, hub held, no air: the hub moments
+    """A cyclic flap displacement of the turning rotor, hub held, no air: the hub moments
     in the fixed frame ring at (ν_β − 1)Ω and (ν_β + 1)Ω (matrix pencil of the simulated moments)."""
     prop, settings = articulated if hub == "articulated" else gimbal
     modes = flap_modes(prop, settings, OMEGA, COLLECTIVE)
@@ -124,7 +124,7 @@ def test_fixed_frame_whirl_frequencies_are_nu_plus_minus_one(articulated, gimbal
 
 
 def test_gimbal_spring_per_axis_and_disc_inertia(gimbal):
-    """A gimbal's tilt inertia is N/2 blades' flap inertia; its spring per axis gives SPEC §9's ν_β
+    """A gimbal's tilt inertia is N/2 blades' flap inertia; its spring per axis gives the ν_β of docs/hubs.md#flap-frequency-and-damping
     with that inertia, the same as an articulated rotor at e = 0 with 2K/N per blade."""
     prop, settings = gimbal
     props = flap_properties(prop, settings, COLLECTIVE)
@@ -161,7 +161,7 @@ def rigid_reference():
 
 @pytest.mark.parametrize("hub", ["articulated", "gimbal"])
 def test_stiff_limit_reproduces_the_rigid_hub(articulated, gimbal, rigid_reference, hub):
-    """Acceptance 2: with the flap spring at 1e8 N m/rad per blade (2.5e4 times the articulated default;
+    """With the flap spring at 1e8 N m/rad per blade (2.5e4 times the articulated default;
     a gimbal's per axis N/2 times that, 6.6e3 times its default: a ×1e4 spring leaves ω_stab 0.20 %
     off, the compliance against the blades' aerodynamic flap stiffness of ~6e4 N m/rad, and a ×1e4
     gimbal spring would exceed what the explicit step holds) H matches the rigid G5 to 0.5 % on

@@ -1,4 +1,4 @@
-"""Issue 18: sweep as geometry — the whole section (mass, elastic and torsion axis, aerodynamic
+"""Sweep as geometry — the whole section (mass, elastic and torsion axis, aerodynamic
 points) moved along the chord by s (r/R)², against the aerodynamic sweep that moves the
 aerodynamic points only."""
 
@@ -55,7 +55,7 @@ def test_the_swept_elastic_blade_against_a_curved_frame(g5, s):
     torsion mode is 1.04 % off) — and the sweep's shift of the first flap frequency (−0.7 % at 0.1 m,
     −2.7 % at 0.2 m) to 15 % of itself (a chain whose hinge axes kept the blade frame's directions
     shifted it by −2.2 % and −8 %)."""
-    from support.frame_fe import frame_frequencies_hz
+    from support.references.frame_fe import frame_frequencies_hz
     from tmflutter.model.blade_modes import blade_modes
     from tmflutter.model.mjmodel import THICKNESS_GYRATION_RATIO
     from model.test_elastic import uniform_blade

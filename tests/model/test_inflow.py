@@ -1,4 +1,4 @@
-"""Induced inflow and powered trims (SPEC §10): the actuator-disc limit of the momentum inflow,
+"""Induced inflow and powered trims (docs/operating-points.md): the actuator-disc limit of the momentum inflow,
 Prandtl's factors, an independent blade-element momentum solution, the Pitt–Peters time
 constant, windmilling without inflow, and the trim targets."""
 
@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from support import bem
+from support.references import bem
 from tmflutter.conventions import shaft_power
 from tmflutter.inputs.case import Case
 from tmflutter.inputs.propeller import Distribution

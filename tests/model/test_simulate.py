@@ -37,7 +37,7 @@ def test_pulse_trajectory_is_consistent():
 
 @pytest.mark.parametrize("rotation", ["clockwise", "counterclockwise"])
 def test_gyroscopic_moment_of_pitch_rate(g5, rotation):
-    """Acceptance 1: no air, constant pitch rate q: the nacelle feels M = −q e_y × h with the
+    """No air, constant pitch rate q: the nacelle feels M = −q e_y × h with the
     rotor's angular momentum h = I_x Ω_spin, i.e. Mz = σ I_x Ω q (σ = −1 clockwise), nothing else."""
     prop, settings = g5
     prop = replace(prop, rotation=rotation)

@@ -13,7 +13,7 @@ from support import case
 
 @pytest.mark.parametrize("aero_model", ["quasi-steady", "unsteady"])
 def test_g5_trims_at_thirty_degrees(g5, aero_model):
-    """SPEC §4: the twist puts every section at zero angle of attack at +30° collective."""
+    """docs/models.md#g5-the-reference-propeller: the twist puts every section at zero angle of attack at +30° collective."""
     prop, settings = g5
     trim = trim_rotor(case(prop, settings, "rigid", aero_model))
     assert trim.collective_rad == pytest.approx(30 * DEG_TO_RAD, abs=1e-9)

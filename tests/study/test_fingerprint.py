@@ -13,7 +13,7 @@ from tmflutter.study import fingerprint
 from tmflutter.study.fingerprint import EVALUATION_ENTRIES, IDENTIFICATION_ENTRIES
 
 from support import ROOT
-from support import import_graph
+from support.references import import_graph
 
 PACKAGE_DIR = ROOT / "tmflutter"
 
@@ -101,7 +101,7 @@ def test_fingerprint_changes_with_any_module_it_covers(package_copy, entries):
         finally:
             path.write_text(original)
     # and not with a module the computation does not import
-    for name in ("tmflutter.cli", "tmflutter.validation.timedomain", "tmflutter.study.report"):
+    for name in ("tmflutter.cli", "tmflutter.validation.timedomain", "tmflutter.study.outputs"):
         assert name not in covered
         path = fingerprint.module_path(name, package_copy)
         original = path.read_text()

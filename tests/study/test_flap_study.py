@@ -1,5 +1,5 @@
 """The flap study on the study machinery: its hubs' springs and dampers, the reachable grid, its CSV
-against a direct identification, and a rerun from the cache."""
+against a direct identification, and a rerun from the cache (the reduced grid of conftest.py)."""
 
 import csv
 import math
@@ -11,26 +11,19 @@ from tmflutter.analysis.pylon import find_f_stab
 from tmflutter.identify import identify
 from tmflutter.inputs.case import Case
 from tmflutter.model.flap import flap_modes
-from tmflutter.study.definition import (FLAP_DAMPING_RATIOS, FLAP_FREQUENCY_RATIOS, Configuration, HubSetting, Study,
-                                        StudyInputs)
-from tmflutter.study.flap import FLAP_COLUMNS, apply_hub, lowest_frequency_ratio, write_flap_outputs
-from tmflutter.study.run import prepare, run_study
+from tmflutter.study.kinds.flap import (FLAP_COLUMNS, FLAP_DAMPING_RATIOS, FLAP_FREQUENCY_RATIOS, HubSetting, apply_hub,
+                                        flap_study, lowest_frequency_ratio)
+from tmflutter.study.run import plan_study, prepare, run_study
 from tmflutter.units import DEG_TO_RAD
 
-from support import AIRCRAFT_MODEL, G5, ROOT, VARIANTS
+from support.helpers.studies import flap_hubs
 
-HUBS = (HubSetting("articulated", 0.12, None, 0.0), HubSetting("articulated", 0.12, 1.2, 0.05, precone_deg=5.0),
-        HubSetting("gimbal", 0.0, 1.3, 0.1, delta3_deg=15.0))
+HUBS = flap_hubs()
 
 
 @pytest.fixture(scope="module")
-def inputs():
-    return StudyInputs.from_files(G5, VARIANTS, ROOT / "aircraft" / "pylon.toml", AIRCRAFT_MODEL)
-
-
-def small_flap_study() -> Study:
-    return Study("flap", tuple(Configuration("nominal", "rigid", h) for h in HUBS), "unsteady", airspeed_factors=(1.0,),
-                 aircraft=False, kind="flap", map_f_max_hz=40.0)
+def inputs(study_inputs):
+    return study_inputs
 
 
 @pytest.mark.parametrize("setting", HUBS)
@@ -51,27 +44,25 @@ def test_hub_settings_give_the_asked_flap_frequency_and_damping(inputs, setting)
 
 def test_the_grid_keeps_only_reachable_ratios(inputs):
     """ν_β below a hub's lowest without a spring is dropped; the lowest itself stays."""
-    study, _ = prepare(Study.named("flap", inputs.variants), inputs)
+    study, _ = prepare(flap_study(), inputs)
     by_hub = {}
     for c in study.configurations:
-        by_hub.setdefault((c.hub.type, c.hub.hinge_radius_m), set()).add(c.hub.frequency_ratio)
+        by_hub.setdefault((c.point.type, c.point.hinge_radius_m), set()).add(c.point.frequency_ratio)
     lowest = lowest_frequency_ratio(inputs.propeller, HubSetting("articulated", 0.12, None, 0.0), inputs.settings)
     assert 1.06 < lowest < 1.07
     assert by_hub[("articulated", 0.12)] == {None} | {r for r in FLAP_FREQUENCY_RATIOS if r > lowest}
     assert by_hub[("articulated", 0.0)] == by_hub[("gimbal", 0.0)] == {None} | set(FLAP_FREQUENCY_RATIOS)
-    grid = [c for c in study.configurations if c.hub.precone_deg == 0 and c.hub.delta3_deg == 0]
-    assert {c.hub.damping_ratio for c in grid} == set(FLAP_DAMPING_RATIOS)
+    grid = [c for c in study.configurations if c.point.precone_deg == 0 and c.point.delta3_deg == 0]
+    assert {c.point.damping_ratio for c in grid} == set(FLAP_DAMPING_RATIOS)
     assert len(study.configurations) == len(grid) + 6  # precone and δ3 one at a time
 
 
-def test_flap_study_csv_against_direct_identification_and_rerun(tmp_path, inputs):
+def test_flap_study_csv_against_direct_identification_and_rerun(flap_run, inputs):
     """The study's rows are what a direct identification and vertex give; a rerun computes nothing."""
-    study = small_flap_study()
-    table = run_study(study, inputs, tmp_path)
+    out, study, table = flap_run
     assert not table.failures and len(table.rows) == len(HUBS)
-    _, wide = prepare(study, inputs)
-    write_flap_outputs(table, tmp_path, {"propeller": "g5"}, {})
-    rows = list(csv.DictReader((tmp_path / "flap_study.csv").open()))
+    wide = plan_study(study, inputs).inputs
+    rows = list(csv.DictReader((out / "flap_study.csv").open()))
     assert tuple(rows[0]) == FLAP_COLUMNS
     for setting in HUBS:
         prop = apply_hub(inputs.propeller, setting, inputs.settings)
@@ -79,14 +70,13 @@ def test_flap_study_csv_against_direct_identification_and_rerun(tmp_path, inputs
         row = next(r for r in rows if (r["hub"], float(r["precone_deg"]), float(r["delta3_deg"]),
                                        float(r["flap_damping_ratio"])) ==
                    (setting.type, setting.precone_deg, setting.delta3_deg, setting.damping_ratio))
-        # (the CSV holds ten significant digits)
-        assert float(row["omega_stab_rad_s"]) == pytest.approx(vertex.omega_stab_rad_s, rel=1e-9)
-        assert float(row["f_stab_hz"]) == pytest.approx(vertex.f_stab_hz, rel=1e-9)
+        assert float(row["omega_stab_rad_s"]) == pytest.approx(vertex.omega_stab_rad_s, rel=1e-12)
+        assert float(row["f_stab_hz"]) == pytest.approx(vertex.f_stab_hz, rel=1e-12)
         assert row["critical_whirl"] == vertex.critical_whirl
-    again = run_study(study, inputs, tmp_path)
+    again = run_study(study, inputs, out)
     assert again.statistics["identifications_computed"] == 0 and again.statistics["evaluations_computed"] == 0
     assert [r.result.to_dict() for r in again.rows] == [r.result.to_dict() for r in table.rows]  # (NaN ≠ NaN)
-    assert (tmp_path / "report.md").read_text().count("|") > 8 * len(HUBS)
+    assert (out / "report.md").read_text().count("|") > 8 * len(HUBS)
 
 
 def test_gimbal_is_the_centre_hinged_rotor_in_pitch_and_yaw(inputs):

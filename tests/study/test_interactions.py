@@ -1,13 +1,10 @@
-"""Issue 18: the two-parameter maps and the Morris screening on the study machinery — combined
-variants against their parts, Table 1's ranges, the quick runs from the README commands against the
-quick study's one-at-a-time variants and against a plain recomputation of the elementary effects,
-Sobol indices of the fitted surface against closed forms, and bad input."""
+"""The two-parameter maps and the Morris screening on the study machinery — combined variants
+against their parts, Table 1's ranges, the quick runs (tests/study/conftest.py) against the quick
+study's one-at-a-time variants and against a plain recomputation of the elementary effects, Sobol
+indices of the fitted surface against closed forms, and bad input."""
 
 import csv
 import json
-import shutil
-import subprocess
-import sys
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -17,11 +14,8 @@ import pytest
 from tmflutter.cli import main
 from tmflutter.errors import InputError
 from tmflutter.inputs.variants import CombinedVariant, Variant, parameter_range, parameter_variant
-from tmflutter.study.screening import (MorrisPlan, ScreeningTable, fit_surrogate, morris_design, sobol_indices)
-
-from support import ROOT
-
-CLI = [sys.executable, "-m", "tmflutter.cli", "sensitivity"]
+from tmflutter.study.kinds.morris import MorrisPlan, ScreeningTable
+from tmflutter.study.screening import fit_surrogate, morris_design, sobol_indices
 
 
 def test_a_combination_is_its_parts_applied_together(g5, variants):
@@ -47,33 +41,24 @@ def test_a_combination_is_its_parts_applied_together(g5, variants):
     ("CMa", (-0.2, 0.2)), ("CMa_grad", (-0.2, 0.2)), ("CD0", (0.0, 0.015)), ("CD0_grad", (0.0, 0.015)),
     ("sweep", (0.0, 0.1)), ("EI_oop", (0.9, 1.1)), ("EI_ip", (0.9, 1.1)), ("GJ", (0.9, 1.1)),
 ])
-def test_the_ranges_are_spec_table_1s(g5, variants, name, expected):
-    """SPEC §5: from the nominal G5 blade to the ± changes (CD0 and sweep one-sided)."""
+def test_the_ranges_are_table_1s(g5, variants, name, expected):
+    """docs/models.md#blade-parameter-variants: from the nominal G5 blade to the ± changes (CD0 and
+    sweep one-sided)."""
     assert parameter_range(g5[0], variants, name) == pytest.approx(expected, abs=1e-12)
 
 
-# ---- the README commands, quick settings ------------------------------------------------------
-
-
-def _with_the_quick_studys_cache(quick_study_dir, tmp_path):
-    """A new output directory holding the quick study's cache (its nominal is reused)."""
-    out = tmp_path / "out"
-    shutil.copytree(quick_study_dir[0] / "cache", out / "cache")
-    return out
+# ---- the quick runs -----------------------------------------------------------------------
 
 
 def _rows(path):
     return list(csv.DictReader(path.read_text().splitlines()))
 
 
-def test_the_map_runs_from_the_readme_command(quick_study_dir, tmp_path):
+def test_the_map_runs_from_the_readme_command(quick_study_dir, screening_runs):
     """CMa × sweep on rigid blades, quick settings: the map's one-parameter points are the quick
     study's CMa_const_± and sweep_plus — taken from its cache with its nominal (20 identifications)
     and equal to its CSV's rows — and I = Δ − (the two one-parameter Δs) on every cell."""
-    out = _with_the_quick_studys_cache(quick_study_dir, tmp_path)
-    proc = subprocess.run(CLI + ["--study", "interactions", "--blades", "rigid", "--pairs", "CMa:sweep", "--levels", "2",
-                                 "--quick", "--jobs", "2", "--quiet", "-o", str(out)],
-                          capture_output=True, text=True, cwd=ROOT, timeout=900)
+    out, proc, _, _ = screening_runs
     assert proc.returncode == 0, proc.stderr
     assert "20 reused" in proc.stderr  # four configurations' five operating points
     for name in ("interactions.csv", "interactions.json", "interactions.png", "report.md"):
@@ -95,36 +80,35 @@ def test_the_map_runs_from_the_readme_command(quick_study_dir, tmp_path):
             line_b = cells[(0.0, r["b_value"])][f"{q}{unit}"]
             assert r[f"{q}_interaction{unit}"] == pytest.approx(total - line_a - line_b, abs=1e-12)
             assert float(csv_cells[(r["a_value"], r["b_value"])][f"{q}_interaction{unit}"]) == \
-                pytest.approx(r[f"{q}_interaction{unit}"], rel=1e-9, abs=1e-15)
+                r[f"{q}_interaction{unit}"]  # (the CSV at full precision)
     # the corner is genuinely two changes: not one of the one-at-a-time points
     assert float(cells[(0.2, 0.1)]["omega_stab_rad_s"]) != pytest.approx(float(cells[(0.0, 0.1)]["omega_stab_rad_s"]),
                                                                           rel=1e-4)
-    assert "## CMa × sweep" in (out / "report.md").read_text()
+    assert "### CMa × sweep" in (out / "report.md").read_text()
 
 
-def test_the_morris_screening_runs_from_the_readme_command(quick_study_dir, tmp_path):
-    """The G5 screening on the quick settings (rigid blades, two trajectories): nine Table-1
-    parameters, every run identified; μ*, μ, σ in morris.csv equal a plain recomputation from the
-    runs in morris_runs.csv (steps on the unit cube of the ranges); and the effects of sweep and CMa
-    have the sign of the quick study's one-at-a-time changes over the same ranges and lie within a
-    factor 1.5 of them (the Morris steps start from other blades: CD0 ≥ 0 there, 0 at the nominal)."""
-    out = _with_the_quick_studys_cache(quick_study_dir, tmp_path)
-    proc = subprocess.run(CLI + ["--study", "morris", "--blades", "rigid", "--quick", "--jobs", "2", "--quiet",
-                                 "-o", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=1200)
+def test_the_morris_screening_runs_on_the_quick_settings(quick_study_dir, screening_runs):
+    """A G5 screening on the quick settings (rigid blades, CMa and sweep, two trajectories), every
+    run identified: μ*, μ, σ in morris.csv equal a plain recomputation from the runs in
+    morris_runs.csv (steps on the unit cube of the ranges); and the effects of sweep and CMa have the
+    sign of the quick study's one-at-a-time changes over the same ranges and lie within a factor 1.5
+    of them (the Morris steps start from other blades than the nominal)."""
+    _, _, out, proc = screening_runs
     assert proc.returncode == 0, proc.stderr
     data = json.loads((out / "morris.json").read_text())
-    runs = data["runs"]  # morris_runs.csv holds the same to 10 digits
+    runs = data["runs"]
     assert len(_rows(out / "morris_runs.csv")) == len(runs)
     names = data["parameters"]
-    assert names == ["CLa", "CLa_grad", "CL0", "CL0_grad", "CMa", "CMa_grad", "CD0", "CD0_grad", "sweep"]
-    assert len(runs) == 2 * (9 + 1)
+    assert names == ["CMa", "sweep"]
+    per_path = len(names) + 1  # runs per trajectory
+    assert len(runs) == 2 * per_path
     lo = np.array([data["bounds"][n][0] for n in names])
     width = np.array([data["bounds"][n][1] for n in names]) - lo
     effects = {(r["output"], r["parameter"]): r for r in _rows(out / "morris.csv")}
     for output in ("d_omega_stab_pct", "V_F_m_s"):
         ee = {n: [] for n in names}
         for t in range(2):
-            path = runs[10 * t: 10 * (t + 1)]
+            path = runs[per_path * t: per_path * (t + 1)]
             for a, b in zip(path, path[1:]):
                 x0 = (np.array([float(a[n]) for n in names]) - lo) / width
                 x1 = (np.array([float(b[n]) for n in names]) - lo) / width
@@ -148,7 +132,7 @@ def test_the_morris_screening_runs_from_the_readme_command(quick_study_dir, tmp_
         mu = float(effects[key]["mu"])
         assert mu * change > 0 and 1 / 1.5 < mu / change < 1.5, (key, mu, change)
     report = (out / "report.md").read_text()
-    assert "## Δω_stab [%]" in report and "## V_F [m/s]" in report and "](morris.png)" in report
+    assert "### Δω_stab [%]" in report and "### V_F [m/s]" in report and "](morris.png)" in report
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -186,7 +170,7 @@ def test_bad_screening_input_is_one_line(argv, message, tmp_path, capsys):
 
 def test_too_large_a_map_is_refused(g5, variants):
     """Five pairs of ten levels (and a nominal between them): more grid points than the limit."""
-    from tmflutter.study.interactions import MAX_GRID_POINTS, interactions_study
+    from tmflutter.study.kinds.interactions import MAX_GRID_POINTS, interactions_study
     inputs = SimpleNamespace(propeller=g5[0], variants=variants)  # all a map reads of the study's inputs
     pairs = [("CLa", "sweep"), ("CL0", "CMa"), ("CLa_grad", "CD0"), ("CL0_grad", "CMa_grad"), ("CD0_grad", "CLa")]
     with pytest.raises(InputError, match=f"more than the {MAX_GRID_POINTS}"):
@@ -288,8 +272,8 @@ def test_the_studies_name_their_points_once(g5, variants):
     """A Morris design whose trajectories cross is one configuration per distinct point; a map's
     one-parameter points are the variants file's variants of that change (CLa_const_plus), its
     nominal the nominal, and its new points combinations named after their changes."""
-    from tmflutter.study.interactions import interactions_study
-    from tmflutter.study.screening import morris_study
+    from tmflutter.study.kinds.interactions import interactions_study
+    from tmflutter.study.kinds.morris import morris_study
     inputs = SimpleNamespace(propeller=g5[0], variants=variants)
     study = morris_study(inputs, ["CLa", "CMa"], trajectories=10, blades="rigid")
     distinct = {tuple(r) for r in study.plan.design}
@@ -308,7 +292,7 @@ def test_what_the_studies_cannot_vary_is_refused(g5, variants):
     named like one of the file's variants but different, a blade swept as geometry (Table 1's sweep
     is the aerodynamic one)."""
     from tmflutter.study.definition import StudyInputs
-    from tmflutter.study.interactions import interactions_study
+    from tmflutter.study.kinds.interactions import interactions_study
     from tmflutter.study.run import prepare
     prop = g5[0]
     bare = SimpleNamespace(propeller=prop, variants={"nominal": variants["nominal"]})

@@ -1,4 +1,4 @@
-"""Issue 18: the Morris screening against a function whose effects are known in closed form."""
+"""The Morris screening against a function whose effects are known in closed form."""
 
 import numpy as np
 import pytest

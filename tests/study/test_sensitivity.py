@@ -29,7 +29,7 @@ from tmflutter.study.tasks import IdentificationTask
 from tmflutter.transfer_matrix import combine_operating_points
 
 from support import ROOT, assert_same_csv, cases
-from support.tiny_study import PYLON, run_tiny, tiny_inputs, tiny_study, tiny_tasks
+from support.helpers.tiny_study import PYLON, run_tiny, tiny_inputs, tiny_study, tiny_tasks
 
 @pytest.fixture(scope="module")
 def tiny_serial(tmp_path_factory):
@@ -234,7 +234,7 @@ def test_killed_study_resumes_without_redoing_finished_work(tiny_serial, tmp_pat
     """SIGKILL a study after its second identification, start it again: the finished ones are
     reused untouched, nothing is half-written, the results equal an uninterrupted run."""
     out = tmp_path / "killed"
-    child = subprocess.Popen([sys.executable, "-c", f"from support.tiny_study import run_tiny; run_tiny({str(out)!r})"],
+    child = subprocess.Popen([sys.executable, "-c", f"from support.helpers.tiny_study import run_tiny; run_tiny({str(out)!r})"],
                              env=_child_env(), cwd=ROOT, stderr=subprocess.PIPE, start_new_session=True)
     cache = out / "cache" / "identify"
     deadline = time.monotonic() + 300

@@ -12,44 +12,37 @@ from tmflutter.conventions import shaft_power
 from tmflutter.identify import identify
 from tmflutter.inputs.case import Case
 from tmflutter.io.hdf5 import read_transfer_matrix
-from tmflutter.study.definition import (THRUST_AERO_MODELS, THRUST_POWERS_W, Configuration, Study, StudyInputs)
-from tmflutter.study.run import run_study
-from tmflutter.study.thrust import THRUST_COLUMNS, write_thrust_outputs
-from tmflutter.study.tasks import study_tasks
+from tmflutter.study.definition import Configuration, Study
+from tmflutter.study.kinds.thrust import THRUST_AERO_MODELS, THRUST_COLUMNS, THRUST_POWERS_W, thrust_study
+from tmflutter.study.run import plan_study, run_study
 
-from support import AIRCRAFT_MODEL, G5, ROOT, VARIANTS
-
-FAST = {"rigid": {"record_s": 0.5, "df_hz": 0.5}}
+from support.helpers.studies import FAST
 
 
 @pytest.fixture(scope="module")
-def inputs():
-    return StudyInputs.from_files(G5, VARIANTS, ROOT / "aircraft" / "pylon.toml", AIRCRAFT_MODEL)
+def inputs(study_inputs):
+    return study_inputs
 
 
 def test_the_thrust_study_spans_powers_models_and_blades(inputs):
-    study = Study.named("thrust", inputs.variants)
+    study = thrust_study()
     assert len(study.configurations) == len(THRUST_POWERS_W) * len(THRUST_AERO_MODELS) * 2
     assert len(THRUST_POWERS_W) >= 6 and THRUST_POWERS_W[0] == 0.0 and THRUST_POWERS_W[-1] == 1e6
-    tasks, failures = study_tasks(study, inputs)
-    assert not failures
-    for config, jobs in tasks.items():
+    plan = plan_study(study, inputs)
+    assert not plan.failures
+    for config, jobs in plan.tasks.items():
         kinds = {t.case.operating_point.trim for t in jobs}
-        assert kinds == {"windmilling" if config.trim[1] is None else "power"}
-        assert {t.case.aero_model for t in jobs} == {config.aero_model}
+        assert kinds == {"windmilling" if config.point.trim[1] is None else "power"}
+        assert {t.case.aero_model for t in jobs} == {config.point.aero_model}
         assert len({t.case.operating_point.trim_target for t in jobs}) == 1  # the power held along the sweep
 
 
-def test_thrust_study_csv_against_direct_identification_and_rerun(tmp_path, inputs):
+def test_thrust_study_csv_against_direct_identification_and_rerun(thrust_run, inputs):
     """Rows equal a direct identification's vertex and derivatives; each airspeed is trimmed to
     the configuration's power; a rerun computes nothing."""
-    configs = (Configuration("nominal", "rigid", aero_model="unsteady-inflow", trim=("power", 400e3)),
-               Configuration("nominal", "rigid", aero_model="unsteady", trim=("windmilling", None)))
-    study = Study("thrust", configs, "unsteady", airspeed_factors=(0.75, 1.0), aircraft=False, kind="thrust",
-                  settings_overrides=FAST)
-    table = run_study(study, inputs, tmp_path)
+    tmp_path, study, table = thrust_run
+    configs = study.configurations
     assert not table.failures and len(table.rows) == 2
-    write_thrust_outputs(table, tmp_path, {"propeller": "g5"})
     rows = list(csv.DictReader((tmp_path / "thrust_study.csv").open()))
     assert tuple(rows[0]) == THRUST_COLUMNS
     prop = inputs.propeller
@@ -58,9 +51,9 @@ def test_thrust_study_csv_against_direct_identification_and_rerun(tmp_path, inpu
     direct = identify(Case(prop, op, "rigid", "unsteady-inflow", settings))
     vertex = find_f_stab(direct, inputs.pylon)
     row = next(r for r in rows if r["aero"] == "unsteady-inflow")
-    assert float(row["omega_stab_rad_s"]) == pytest.approx(vertex.omega_stab_rad_s, rel=1e-9)  # CSV: 10 digits
-    assert float(row["thrust_N"]) == pytest.approx(direct.thrust_N[0], rel=1e-9)
-    assert float(row["Cn_theta"]) == pytest.approx(direct.derivatives()["Cn_theta"][0], rel=1e-9)
+    assert float(row["omega_stab_rad_s"]) == pytest.approx(vertex.omega_stab_rad_s, rel=1e-12)
+    assert float(row["thrust_N"]) == pytest.approx(direct.thrust_N[0], rel=1e-12)
+    assert float(row["Cn_theta"]) == pytest.approx(direct.derivatives()["Cn_theta"][0], rel=1e-12)
     assert row["trim"] == "power" and float(row["target"]) == 400e3
     merged = read_transfer_matrix(tmp_path / "transfer_matrices" / f"{configs[0].name}.h5")
     power = shaft_power(merged.torque_Nm, merged.rotor_speed_rad_s, prop.spin_sign)
@@ -75,8 +68,8 @@ def test_a_study_wide_trim_keys_the_cache(tmp_path, inputs):
     """The same configuration with and without a study-wide trim are different identifications."""
     base = Study("t", (Configuration("nominal", "rigid"),), "unsteady", airspeed_factors=(1.0,), aircraft=False,
                  settings_overrides=FAST)
-    plain = study_tasks(base, inputs)[0]
-    powered = study_tasks(replace(base, trim=("thrust", 2000.0)), inputs)[0]
+    plain = plan_study(base, inputs).tasks
+    powered = plan_study(replace(base, trim=("thrust", 2000.0)), inputs).tasks
     (a,), (b,) = plain.values(), powered.values()
     assert a[0].key != b[0].key
     assert b[0].case.operating_point.trim == "thrust" and b[0].case.operating_point.trim_target == 2000.0

@@ -1,4 +1,4 @@
-"""The wingtip study (issue 15, acceptance 5) on a reduced grid from the command line: every output
+"""The wingtip study on a reduced grid from the command line (tests/study/conftest.py): every output
 written, the rows consistent with the trims that made them, a rerun answered from the cache, a lost
 cache entry recomputed alone — and the grid and its pitch rows as the study defines them."""
 
@@ -10,17 +10,19 @@ import pytest
 
 from tmflutter.cli import main
 from tmflutter.io.hdf5 import read_transfer_matrix
-from tmflutter.study.definition import (WINGTIP_COLLECTIVE_OFFSETS_DEG, WINGTIP_NACELLE_SCALES,
-                                        WINGTIP_RPM_FRACTIONS, Study, wingtip_configurations)
-from tmflutter.study.wingtip import WINGTIP_COLUMNS
+from tmflutter.study.definition import Study
+from tmflutter.study.kinds.wingtip import (WINGTIP_COLLECTIVE_OFFSETS_DEG, WINGTIP_COLUMNS, WINGTIP_NACELLE_SCALES,
+                                           WINGTIP_RPM_FRACTIONS, wingtip_configurations, wingtip_study)
 
-SPEC_COLUMNS = ("nacelle_stiffness_scale", "rpm_fraction", "trim", "collective_deg", "V_F_m_s", "flutter_frequency_hz",
-                "critical_mode", "min_damping_ratio_at_cruise")
-GRID = ["--nacelle-scales", "1,0.05", "--rpm-fractions", "0.75", "--collective-offsets", "0", "--weakened-scale", "0.05"]
+from support.helpers.studies import WINGTIP_GRID as GRID
+
+# the columns of docs/studies.md#wingtip-study that come first
+FIRST_COLUMNS = ("nacelle_stiffness_scale", "rpm_fraction", "trim", "collective_deg", "V_F_m_s", "flutter_frequency_hz",
+                 "critical_mode", "min_damping_ratio_at_cruise")
 
 
-def test_the_study_grid_is_the_issue_s():
-    study = Study.named("wingtip", {})
+def test_the_study_grid_is_the_documented_one():
+    study = wingtip_study()
     configs = study.configurations
     assert WINGTIP_NACELLE_SCALES == (1.0, 0.18, 0.15, 0.12, 0.05)
     assert WINGTIP_RPM_FRACTIONS == (1.0, 0.9, 0.81, 0.75, 0.66, 0.5)
@@ -34,10 +36,8 @@ def test_the_study_grid_is_the_issue_s():
 
 
 @pytest.fixture(scope="module")
-def study_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("wingtip") / "study"
-    assert main(["sensitivity", "--study", "wingtip", *GRID, "--jobs", "2", "--quiet", "-o", str(out)]) == 0
-    return out
+def study_dir(wingtip_run):
+    return wingtip_run
 
 
 def _rows(out):
@@ -49,10 +49,9 @@ def test_the_study_writes_every_output(study_dir):
                  "wingtip_vg_collective.png"):
         assert (study_dir / name).stat().st_size > 0, name
     rows = _rows(study_dir)
-    assert tuple(rows[0])[:len(SPEC_COLUMNS)] == SPEC_COLUMNS and tuple(rows[0]) == WINGTIP_COLUMNS
-    assert [(r["nacelle_stiffness_scale"], r["rpm_fraction"], r["trim"]) for r in rows] == [
-        ("1", "1", "windmilling"), ("0.05", "1", "windmilling"), ("0.05", "0.75", "windmilling"),
-        ("0.05", "1", "collective")]
+    assert tuple(rows[0])[:len(FIRST_COLUMNS)] == FIRST_COLUMNS and tuple(rows[0]) == WINGTIP_COLUMNS
+    assert [(float(r["nacelle_stiffness_scale"]), float(r["rpm_fraction"]), r["trim"]) for r in rows] == [
+        (1.0, 1.0, "windmilling"), (0.05, 1.0, "windmilling"), (0.05, 0.75, "windmilling"), (0.05, 1.0, "collective")]
     report = (study_dir / "report.md").read_text()
     assert "wingtip_vg_rpm.png" in report and "| 5 % | 75 % | windmilling |" in report
 
@@ -102,7 +101,9 @@ def test_a_rerun_is_answered_from_the_cache_and_a_lost_entry_recomputed(study_di
     lost.unlink()
     for entry in (study_dir / "cache" / "evaluate").glob("*.json"):
         entry.unlink()
-    assert main(["sensitivity", "--study", "wingtip", *GRID, "--quiet", "-o", str(study_dir)]) == 0
+    # on two processes as the first run (the pool's workers sum with one BLAS thread: a serial run
+    # differs in the last digits of the full-precision CSV)
+    assert main(["sensitivity", "--study", "wingtip", *GRID, "--jobs", "2", "--quiet", "-o", str(study_dir)]) == 0
     assert "1 identifications computed, 17 reused; 4 evaluations computed" in capsys.readouterr().err
     assert (study_dir / "wingtip_study.csv").read_text() == before
 
@@ -113,7 +114,7 @@ def test_a_failed_shared_identification_fails_every_configuration_that_shares_it
     one still queued when both sharers have failed is cancelled), nothing is evaluated."""
     from tmflutter.errors import SimulationError
     from tmflutter.study import run as study_run
-    from tmflutter.study.definition import StudyInputs
+    from tmflutter.study.kinds.wingtip import wingtip_inputs
     from tmflutter.study.tasks import run_identification as real
     calls = []
 
@@ -124,7 +125,7 @@ def test_a_failed_shared_identification_fails_every_configuration_that_shares_it
         return real(task)
 
     monkeypatch.setattr(study_run, "run_identification", worker)
-    inputs = StudyInputs.for_wingtip()
+    inputs = wingtip_inputs()
     configs = wingtip_configurations((1.0, 0.05), (), (), 0.05)
     study = Study("shared", configs, airspeed_factors=(1.0, 1.5), kind="wingtip",
                   settings_overrides={"rigid": {"record_s": 0.3, "df_hz": 0.5}})

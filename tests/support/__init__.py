@@ -1,7 +1,6 @@
-"""Shared helpers of the tests: paths of the checkout and a shorthand for cases.  The independent
-references live beside this module: ``independent_strip_theory`` (quasi-steady strip theory from the propeller
-data alone), ``goland`` (Goland's wing), ``loads_kernel`` (DLR's p-k on given matrices) and
-``import_graph`` (the package's imports read from its source)."""
+"""What the tests share: the paths of the checkout and shorthands for cases and CSV comparisons
+here; the independent answers they compare with in ``support.references`` (each written without
+the project's code); the studies and inputs they run in ``support.helpers``."""
 
 from pathlib import Path
 

@@ -33,7 +33,7 @@ def _two_mode_signal(modes, shapes, dt, n, noise, seed):
 @pytest.mark.parametrize("seed", range(5))
 @pytest.mark.parametrize("modes", [((6.5, 0.02), (9.8, -0.01)), ((4.2, -0.01), (5.9, 0.05)), ((12.0, 0.004), (14.1, 0.02))])
 def test_matrix_pencil_recovers_two_noisy_modes(modes, seed):
-    """Issue 7 acceptance 1: frequencies to 1 %, damping ratios to 0.002, with white noise of 3 %
+    """frequencies to 1 %, damping ratios to 0.002, with white noise of 3 %
     of the signal's RMS on a 3.8 s record at 200 Hz (the time-domain runs' window).  Measured over
     20 seeds: ≤ 0.27 % and ≤ 0.0017.  (Beyond the bound: a mode growing 20-fold beside one that
     has decayed within a second, (4.2 Hz, −0.03) with (5.9 Hz, 0.08), misses by 0.018 at 3 % noise.)"""
@@ -97,7 +97,7 @@ def test_without_air_the_whirl_modes_are_the_gyroscopic_closed_form(g5, rigid_ca
 @pytest.mark.parametrize("aero", ["quasi-steady", "unsteady"])
 @pytest.mark.parametrize("where", [0.6, 1.0, 1.4])
 def test_time_domain_agrees_with_the_tm_prediction(g5, rigid_cases, aero, where):
-    """Issue 7 acceptance 2: well below, at and above ω_stab, each whirl mode's damping ratio to
+    """well below, at and above ω_stab, each whirl mode's damping ratio to
     0.005 and frequency to 2 % (measured: 1.5e-4 and 0.01 %)."""
     prop, settings = g5
     trim, tm = rigid_cases[aero]
@@ -116,7 +116,7 @@ def test_time_domain_agrees_with_the_tm_prediction(g5, rigid_cases, aero, where)
 
 @pytest.mark.parametrize("aero", ["quasi-steady", "unsteady"])
 def test_time_domain_stability_boundary_matches_omega_stab(g5, rigid_cases, aero):
-    """Issue 7 acceptance 3 (rigid): bisection on the least-damped mode's sign in the time domain."""
+    """(rigid) bisection on the least-damped mode's sign in the time domain."""
     prop, settings = g5
     trim, tm = rigid_cases[aero]
     pylon = PylonModel()
@@ -184,7 +184,7 @@ def test_timedomain_command_json_next_to_the_tm_prediction(tmp_path):
                 "--plot", str(tmp_path / "t.png"))
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert {"frequency_hz", "damping_ratio", "whirl", "label"} <= set(out["modes"][0])  # SPEC §8 mode list
+    assert {"frequency_hz", "damping_ratio", "whirl", "label"} <= set(out["modes"][0])  # docs/cli.md mode list
     for m, p in zip(out["modes"], out["tm_prediction"]["modes"]):
         assert m["whirl"] == p["whirl"] and abs(m["damping_ratio"] - p["damping_ratio"]) < 5e-4
     assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
@@ -211,7 +211,7 @@ def test_transfer_matrix_of_another_configuration_is_refused(tmp_path, g5_quasi_
 @pytest.mark.slow
 @pytest.mark.parametrize("hub", ["g5_articulated", "g5_gimbal"])
 def test_flapping_hubs_in_the_time_domain_agree_with_the_tm_prediction(hub):
-    """Issue 13 acceptance 4: the rotor on the pylon with its hinges free, at the vertex and at 2.5 and
+    """the rotor on the pylon with its hinges free, at the vertex and at 2.5 and
     4 times it: each whirl mode within 0.005 in damping ratio and 2 % in frequency of the TM
     prediction, the same whirl direction.  The time domain runs at 1.25e-5 s: the flap's explicit
     aerodynamic damping makes it first order in the step (the critical ζ −0.017 at 5e-5 s,

@@ -1,4 +1,4 @@
-"""Flutter-point sensitivities (issue 18): the first-order change of the pylon's ω_stab and of the
+"""Flutter-point sensitivities (docs/theory.md#why-a-flutter-point-moves): the first-order change of the pylon's ω_stab and of the
 aircraft's V_F with each propeller derivative, from the eigenvalue derivative of the p-k problem.
 
 At the critical root p = σ + iω the dynamic matrix A(p; ω, c) = p²M + p(C − Q_d(ω)) + K − Q_s(ω)

@@ -489,7 +489,7 @@ def pk_sweep(M: np.ndarray, C: np.ndarray, K: np.ndarray, loads_at, airspeeds: n
     return FlutterSweep(airspeeds, P, V_all, tuple(labels or [f"mode {j + 1}" for j in range(m)]), clamped)
 
 
-# The refined sweep (issue 17): every REFINE_STRIDE-th speed of the grid first; then, at the grid's
+# The refined sweep (docs/theory.md#aircraft-flutter): every REFINE_STRIDE-th speed of the grid first; then, at the grid's
 # own speeds, every interval where a mode's damping changes sign or may reach zero in between by the
 # curvature of its neighbours (the chord of a smooth curve misses it by ~ h² ζ''/8; a factor of four
 # of margin), or where its shape turns (MAC < REFINE_MAC between the interval's ends).  A dip (or

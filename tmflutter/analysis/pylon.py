@@ -1,4 +1,4 @@
-"""The simplified 2-DOF pylon model (SPEC §6.1): stability map over the support frequencies, ω_stab.
+"""The simplified 2-DOF pylon model (docs/theory.md#the-simplified-pylon-model): stability map over the support frequencies, ω_stab.
 
 A rigid nacelle pitches (θ) and yaws (ψ) on springs about a pivot a behind the rotor plane.  The
 hub then moves by x_hub = T q with q = [θ, ψ]:
@@ -249,7 +249,7 @@ def stability_map(tm: TransferMatrix, model: PylonModel, op: int = 0) -> Stabili
 
 
 def relative_change(value: float, reference: float) -> float:
-    """(value − reference)/reference: Δω_stab (SPEC §6.1, positive meaning less stable) and, in the
+    """(value − reference)/reference: Δω_stab (docs/theory.md#the-simplified-pylon-model, positive meaning less stable) and, in the
     sensitivity study, the change of a derivative (positive: larger magnitude, same sign); NaN
     where either is missing or the reference is zero."""
     if not (math.isfinite(value) and math.isfinite(reference)) or reference == 0.0:

@@ -45,7 +45,7 @@ ARMATURE_SHARE = 1e-5
 # checked there, and ``linearity_factor`` does not apply).
 MIRRORED = "H = (H(+a) + H(-a)) / 2, the odd part of mirrored pulses (a rotor of 3 blades)"
 
-# The fast method (issue 17).  An isotropic rotor's z and ψ columns are its y and θ ones turned by
+# The fast method (docs/theory.md#fast-identification).  An isotropic rotor's z and ψ columns are its y and θ ones turned by
 # 90° about the spin axis (G5 rigid and elastic: 1e-9 of the measured ones); the second amplitude
 # only for y and θ (one per amplitude setting), on cut records; and a record cut at FAST_RECORD_S with the rest of each
 # response carried to infinity by the decaying modes a matrix pencil fits to its last part — the
@@ -98,7 +98,8 @@ class RunJob:
     """One simulation of an identification: a pulse in one DOF (or none) at one air density.
 
     ``blades`` is the model simulated: for the no-air runs of an elastic propeller it is ``rigid``
-    (the blades locked, FIELD-NOTES pitfall 2), at the elastic time step of the case.  The no-air
+    (the blades locked: an elastic run without air rings on in its lightly damped modes;
+    docs/theory.md#elastic-blades), at the elastic time step of the case.  The no-air
     runs of a flapping hub lock its flap hinges or gimbal as well (``locked_hub``, at their trimmed
     angles): free and undamped without air, they would ring through the record; the flapping
     rotor's own inertial response stays in H with the aerodynamics.
@@ -285,9 +286,9 @@ def inputs_digest(cases: Case | Sequence[Case]) -> str:
     # types existed: the same input, the same files and caches
     defaults = {f.name: f.default for f in fields(Hub)}
     propeller["hub"] = {k: v for k, v in propeller["hub"].items() if k in HUB_BASE_FIELDS or v != defaults[k]}
-    # likewise the fields added with powered trims (SPEC §10) at their defaults
+    # likewise the fields added with powered trims (docs/operating-points.md) at their defaults
     propeller["airfoil"] = _without_defaults(propeller["airfoil"], Airfoil, ("alpha_limit_rad",))
-    propeller["blade"] = _without_defaults(propeller["blade"], Blade, ("sweep_kind",))  # (issue 18)
+    propeller["blade"] = _without_defaults(propeller["blade"], Blade, ("sweep_kind",))  # (the geometric sweep: docs/models.md#blade-parameter-variants)
     propeller["reference"] = _without_defaults(propeller["reference"], OperatingPoint, ("trim", "trim_target"))
     points = [_without_defaults(asdict(c.operating_point), OperatingPoint, ("trim", "trim_target")) for c in cases]
     payload = {"propeller": propeller, "operating_points": points,

@@ -1,4 +1,4 @@
-"""A user's modal model to import (SPEC §12): which OUTPUT4 matrices hold the generalized mass,
+"""A user's modal model to import (docs/exchange.md): which OUTPUT4 matrices hold the generalized mass,
 stiffness, damping and aerodynamic forces, where the hub shapes are, the hubs' axes, the rotor and
 the unit system — read from a small TOML file beside the matrices.
 

@@ -188,7 +188,7 @@ class BladeElastic:
     ----------
     EI_oop_N_m2, EI_ip_N_m2, GJ_N_m2 : Distribution
         Out-of-plane and in-plane bending stiffness and torsional stiffness [N m²].  The bending
-        directions are the blade's before the collective (SPEC §4): they turn with the collective,
+        directions are the blade's before the collective (docs/models.md#g5-the-reference-propeller): they turn with the collective,
         not with the twist.
     n_segments : int
         Rigid segments per blade, each on an out-of-plane, an in-plane and a torsion hinge.
@@ -249,7 +249,7 @@ class Blade:
     sweep_m : float
         Chordwise offset coefficient s: each section moves s (r/R)² toward the trailing edge [m].
     sweep_kind : {"aerodynamic", "geometric"}
-        What moves: the aerodynamic points only (SPEC §5), or the whole section — its mass, the
+        What moves: the aerodynamic points only (docs/models.md#blade-parameter-variants), or the whole section — its mass, the
         elastic and torsion axis (the chain's hinges) and the aerodynamic points — a curved blade.
     elastic : BladeElastic or None
         Stiffness data for the elastic blade model.
@@ -300,7 +300,7 @@ class Blade:
 
 @dataclass(frozen=True)
 class Hub:
-    """The hub inside the blade root, and how the blades are held (SPEC §9).
+    """The hub inside the blade root, and how the blades are held (docs/hubs.md#hub-types).
 
     Parameters
     ----------
@@ -384,7 +384,7 @@ class Hub:
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """Flight condition of the isolated propeller and how it is trimmed (SPEC §10).
+    """Flight condition of the isolated propeller and how it is trimmed (docs/operating-points.md).
 
     Parameters
     ----------
@@ -522,7 +522,7 @@ class Propeller:
             raise InputError(f"propeller n_blades must be an integer from 3 to 12, got {self.n_blades}")
         if self.n_blades == 2:
             raise InputError("propeller n_blades = 2 is not supported: a two-bladed rotor has periodic coefficients in "
-                             "the fixed frame, so no time-invariant 6x6 transfer matrix exists for it (SPEC §9)")
+                             "the fixed frame, so no time-invariant 6x6 transfer matrix exists for it (docs/hubs.md#hub-types)")
         if self.rotation not in ROTATIONS:
             raise InputError(f"propeller rotation must be 'clockwise' or 'counterclockwise', got {self.rotation!r}")
         check_range(self.radius_m, "propeller radius_m", RADIUS_M, "m")
@@ -543,7 +543,7 @@ class Propeller:
             raise InputError("airfoil lift slope CLa must be positive along the whole blade")
         if np.any(coeff["CLa"] > 4.0 * math.pi):
             raise InputError("airfoil lift slope CLa exceeds 4π /rad: unphysical")
-        # The SPEC's CD0 gradient variant makes CD0 slightly negative at the root (−0.009); allow
+        # The CD0 gradient variant of docs/models.md#blade-parameter-variants makes CD0 slightly negative at the root (−0.009); allow
         # that, refuse what no airfoil does.
         if np.any(coeff["CD0"] < -0.05) or np.any(coeff["CD0"] > 0.5):
             raise InputError("airfoil drag CD0 must stay within [-0.05, 0.5] along the blade")

@@ -1,4 +1,4 @@
-"""The simplified pylon model's inputs (SPEC §6.1, ``aircraft/pylon.toml``): a rigid nacelle on
+"""The simplified pylon model's inputs (docs/theory.md#the-simplified-pylon-model, ``aircraft/pylon.toml``): a rigid nacelle on
 pitch and yaw springs about a pivot, and the grid of its stability map."""
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ class MapSettings:
 
 @dataclass(frozen=True)
 class PylonModel:
-    """Nacelle on pitch and yaw springs about a pivot (SPEC §6.1).
+    """Nacelle on pitch and yaw springs about a pivot (docs/theory.md#the-simplified-pylon-model).
 
     Parameters
     ----------
@@ -87,7 +87,7 @@ class PylonModel:
     @classmethod
     def from_toml(cls, path: str | Path | None = None) -> "PylonModel":
         """The pylon model of a TOML file, a shipped one by name, or (None) the shipped ``pylon``
-        (SPEC §6.1)."""
+        (docs/theory.md#the-simplified-pylon-model)."""
         path = locate(path, "pylon")
         data = read_toml(path)
         source = path.name

@@ -1,4 +1,4 @@
-"""Blade-parameter variants (SPEC §5): one change of one parameter of the nominal blade."""
+"""Blade-parameter variants (docs/models.md#blade-parameter-variants): one change of one parameter of the nominal blade."""
 
 from __future__ import annotations
 
@@ -113,7 +113,7 @@ class CombinedVariant:
         return replace(prop, variant=self.name)
 
 
-# Table 1 of SPEC §5: the blade parameters the interaction and screening studies vary, by name →
+# Table 1 of docs/models.md#blade-parameter-variants: the blade parameters the interaction and screening studies vary, by name →
 # (variant parameter, kind).  Sweep is Table 1's (the aerodynamic points); the stiffnesses are scale
 # factors of elastic blades only.
 TABLE1_PARAMETERS = {
@@ -158,7 +158,7 @@ def nominal_value(prop: Propeller, name: str) -> float:
 
 def parameter_range(prop: Propeller, variants: dict, name: str) -> tuple[float, float]:
     """The range of ``name``: from the nominal value to the variants' values of the same parameter
-    and kind (SPEC §5's ± changes: CLα 5.9305 … 7.2483, CD0 0 … 0.015, sweep 0 … 0.1 m, ...)."""
+    and kind (the ± changes of docs/models.md#blade-parameter-variants: CLα 5.9305 … 7.2483, CD0 0 … 0.015, sweep 0 … 0.1 m, ...)."""
     parameter, kind = TABLE1_PARAMETERS[name]
     values = [nominal_value(prop, name)] + [v.value for v in variants.values()
                                             if isinstance(v, Variant) and (v.parameter, v.kind) == (parameter, kind)]

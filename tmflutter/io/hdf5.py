@@ -1,4 +1,4 @@
-"""HDF5 files of the project (SPEC §7): transfer matrices and aircraft models.
+"""HDF5 files of the project (docs/files.md#transfer-matrix-files): transfer matrices and aircraft models.
 
 Written atomically (``files.atomic_path``); readers check ``schema`` and ``schema_version`` and
 refuse anything else with one clear line.
@@ -20,7 +20,7 @@ from .files import atomic_path
 from .shipped import locate
 
 TRANSFER_MATRIX_SCHEMA = "tmflutter.transfer_matrix"
-# Version 2 (SPEC §10) adds the trim kind (attribute ``trim``) and its target per operating point
+# Version 2 (docs/operating-points.md) adds the trim kind (attribute ``trim``) and its target per operating point
 # (``trim_target``); version-1 files are read as windmilling.
 TRANSFER_MATRIX_VERSION = 2
 TRANSFER_MATRIX_VERSIONS = (1, 2)
@@ -208,7 +208,7 @@ AIRCRAFT_VERSION = 1
 
 
 def write_aircraft_model(path: str | Path, model) -> None:
-    """Write an aircraft model (SPEC §6.2) atomically."""
+    """Write an aircraft model (docs/models.md#the-generic-twin-turboprop) atomically."""
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["schema"] = AIRCRAFT_SCHEMA

@@ -1,4 +1,4 @@
-"""An aircraft model written as a user's modal model (SPEC §12): OUTPUT4 matrices and the import
+"""An aircraft model written as a user's modal model (docs/exchange.md): OUTPUT4 matrices and the import
 TOML that names them — what ``tmflutter import-model`` reads back, and what a user's own Nastran run
 would provide (MHH, KHH, BHH, QHHL, hub shapes), in SI, mm-t-s or in-slinch-s units."""
 

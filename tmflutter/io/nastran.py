@@ -1,4 +1,4 @@
-"""Nastran text outputs (SPEC §12): the flutter summary in the f06 layout, and DMIG bulk data.
+"""Nastran text outputs (docs/exchange.md): the flutter summary in the f06 layout, and DMIG bulk data.
 
 Damping in the f06 summary is Nastran's g = 2 Re p / Im p (positive: unstable) — the opposite sign
 of tmflutter's ζ = −Re p / |p| — and the complex eigenvalue p = σ + iω is printed in rad/s.

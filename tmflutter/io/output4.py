@@ -1,4 +1,4 @@
-"""Nastran OUTPUT4 matrix files (SPEC §12), formatted (ASCII) and unformatted (binary), dense columns.
+"""Nastran OUTPUT4 matrix files (docs/exchange.md), formatted (ASCII) and unformatted (binary), dense columns.
 
 Layout, per matrix (the DMAP module OUTPUT4's description):
 

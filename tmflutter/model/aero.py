@@ -1,6 +1,6 @@
 """Strip-theory blade aerodynamics: a fast kernel for the simulation loop and a plain reference.
 
-Conventions (SPEC §4).  A section has a chord vector e_c (pointing to the leading edge), a normal
+Conventions (docs/models.md#g5-the-reference-propeller).  A section has a chord vector e_c (pointing to the leading edge), a normal
 e_n (lift is positive along e_n at positive angle of attack) and a span vector e_s = e_c × e_n.
 The relative air velocity W = v_air − v(P) is taken at the three-quarter-chord point P and projected
 on the section plane (the spanwise part is dropped).  With W_c = W·e_c and W_n = W·e_n,

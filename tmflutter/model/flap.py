@@ -1,4 +1,4 @@
-"""Flap modes of an articulated or gimballed rotor in the MuJoCo model (SPEC §9), in vacuum.
+"""Flap modes of an articulated or gimballed rotor in the MuJoCo model (docs/hubs.md#hub-types), in vacuum.
 
 The hub is held and turns at a constant speed; the flapping joints (blade 0's flap hinge, or the
 gimbal's two axes) are linearized about their static equilibrium under centrifugal load, with the
@@ -10,7 +10,7 @@ regressing and the progressing flap mode.  A gimbal's joints are its blades' fla
 the disc's tilt (``mjmodel``): all of them are linearized together and the lowest root is the tilt.
 
 ``flap_properties`` reads the flap inertia I_β about the hinge axis and the first mass moment S_β
-from MuJoCo's model of the same rotor, for the frequency formula of SPEC §9 and for turning a
+from MuJoCo's model of the same rotor, for the frequency formula of docs/hubs.md#flap-frequency-and-damping and for turning a
 frequency ratio and a damping ratio into a spring and a damper (the flap study).
 """
 
@@ -151,7 +151,7 @@ class FlapProperties:
     hinge_radius_m: float
 
     def frequency_squared(self, rotor_speed_rad_s: float, spring: float, coning_rad: float = 0.0) -> float:
-        """ω_β² of SPEC §9: Ω² (cos 2β0 + (e S_β/I_β) cos β0) + K_β/I_β [rad²/s²]."""
+        """ω_β² of docs/hubs.md#flap-frequency-and-damping: Ω² (cos 2β0 + (e S_β/I_β) cos β0) + K_β/I_β [rad²/s²]."""
         Omega2 = rotor_speed_rad_s ** 2
         return (Omega2 * (math.cos(2 * coning_rad) + self.hinge_radius_m * self.first_moment_kg_m
                           / self.inertia_kg_m2 * math.cos(coning_rad)) + spring / self.inertia_kg_m2)

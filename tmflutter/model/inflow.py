@@ -1,4 +1,4 @@
-"""Induced inflow of the ``unsteady-inflow`` aerodynamic model (SPEC §10).
+"""Induced inflow of the ``unsteady-inflow`` aerodynamic model (docs/operating-points.md).
 
 Steady part: blade-element momentum theory per annulus, axial induction only (no swirl), with
 Prandtl's tip and hub loss factors.  The annulus of a strip (radius r, width dr) carrying the

@@ -11,7 +11,7 @@ World frame = hub (nacelle) frame at rest: x forward, y right, z down; no gravit
 Blade frame (before the collective): X along the span (radial), Y = e_x × X, Z = e_x (along the
 rotor axis, forward).  The collective turns the blade frame about X so that the leading edge
 moves toward +x; sections inside it carry only their twist.  Prescribing the carrier through
-joint armature follows ../shared/FIELD-NOTES.md: it reproduces commanded motion far better than a
+joint armature (docs/theory.md#the-mujoco-model): it reproduces commanded motion far better than a
 weld or position actuators.
 """
 

@@ -70,7 +70,7 @@ class Trajectory:
 
 def koch_pulse(t: np.ndarray, start: float, width: float) -> tuple[np.ndarray, np.ndarray]:
     """Smooth 5th-order polynomial bump of unit height and the given width [s] starting at ``start``
-    [s] (FIELD-NOTES), and its time derivative."""
+    [s] (docs/theory.md#identification), and its time derivative."""
     tau = 2.0 * (np.asarray(t) - start) / width - 1.0
     inside = np.abs(tau) <= 1.0
     u = -np.abs(tau)  # both halves are the rising polynomial of −|τ|

@@ -1,4 +1,4 @@
-"""Trim of an operating point (SPEC §4, §10): the collective pitch at which the mean shaft torque
+"""Trim of an operating point (docs/models.md#g5-the-reference-propeller, docs/operating-points.md): the collective pitch at which the mean shaft torque
 vanishes (windmilling), a given collective, or the collective of a given thrust or shaft power —
 with induced inflow, at the blade-element momentum solution of each collective."""
 
@@ -22,7 +22,7 @@ from .simulate import SteadyState, steady_angles, steady_state
 
 @dataclass(frozen=True)
 class TrimResult:
-    """A converged trim (SPEC §10).
+    """A converged trim (docs/operating-points.md).
 
     Parameters
     ----------
@@ -123,7 +123,7 @@ def _residual(case: Case):
 
 
 def trim_rotor(case: Case, losses: bool = True) -> TrimResult:
-    """Trim the case's propeller as its operating point says (SPEC §10); see ``_trim``.  A powered
+    """Trim the case's propeller as its operating point says (docs/operating-points.md); see ``_trim``.  A powered
     trim whose target lies beyond what the rotor makes before a section stalls (the linear polar's
     ``alpha_limit_deg``) is refused with that limit named."""
     op = case.operating_point
@@ -203,7 +203,7 @@ def _refuse_beyond_stall(case: Case, losses: bool) -> None:
 
 
 def _trim(case: Case, losses: bool = True) -> TrimResult:
-    """Trim the case's propeller as its operating point says (SPEC §10): windmilling (zero mean
+    """Trim the case's propeller as its operating point says (docs/operating-points.md): windmilling (zero mean
     shaft torque), a given collective, or the collective of a given thrust or shaft power, by a
     safeguarded secant iteration in the collective window.
 

@@ -173,7 +173,7 @@ class StudyInputs:
                    pylon: str | Path | None = None, aircraft: str | Path | None = None) -> "StudyInputs":
         """Read the propeller, its variants (default: ``variants.toml`` beside it), the pylon model
         and the aircraft model file; each may be a shipped model's name, and None is the shipped
-        default (G5, SPEC §6.1's pylon, the generic twin turboprop)."""
+        default (G5, the pylon of docs/theory.md#the-simplified-pylon-model, the generic twin turboprop)."""
         propeller_path = locate(propeller, "propeller")
         aircraft_path = locate(aircraft, "aircraft model")
         for what, path in (("propeller", propeller_path), ("aircraft model", aircraft_path)):

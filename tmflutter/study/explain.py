@@ -1,4 +1,4 @@
-"""The sensitivity study's decomposition (issue 18): each configuration's Δω_stab and ΔV_F against
+"""The sensitivity study's decomposition (docs/theory.md#why-a-flutter-point-moves): each configuration's Δω_stab and ΔV_F against
 its blade model's nominal, split into the derivatives' shares Σ ∂/∂C_k ΔC_k at the nominal's flutter
 point, with the residual the linear split leaves."""
 

@@ -14,7 +14,7 @@ from .definition import Configuration, Study
 from .evaluate import ConfigurationResult
 from .outputs import Chart, ReportParts, csv_text, fmt
 
-# The derivatives drawn in derivatives.png, in the order of the issue.
+# The derivatives drawn in derivatives.png, the study's most telling first.
 CHART_DERIVATIVES = ("Cm_q", "Cy_theta", "Cz_theta", "Cm_theta", "Cn_theta", "Cz_q")
 # Antisymmetry check of a ± pair: flagged when |Δ+ + Δ−| exceeds this share of the larger |Δ|
 # and the larger |Δ| exceeds the quantity's noise floor.
@@ -138,7 +138,7 @@ class SensitivityTable:
                       "linearity_error", "isotropy_error", "status"))
 
     def csv_rows(self) -> list[dict]:
-        """SPEC §8 columns (then the critical modes, the self-checks and a status), one row per
+        """The columns of docs/files.md#study-directories (then the critical modes, the self-checks and a status), one row per
         configuration in study order; no value where one does not exist (no vertex; no flutter up
         to ``V_max_m_s``; a failed configuration, whose status says why)."""
         by_config = {r.configuration: r for r in self.rows}

@@ -1,4 +1,4 @@
-"""Direct time simulation of the propeller on the simplified pylon (SPEC §6.1), the independent
+"""Direct time simulation of the propeller on the simplified pylon (docs/theory.md#the-simplified-pylon-model), the independent
 check of the transfer-matrix chain.
 
 The propeller model of the identification (same blades, sections and aerodynamics) is mounted on a

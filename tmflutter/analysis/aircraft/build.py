@@ -1,4 +1,4 @@
-"""The aircraft model from its parameter file (SPEC §6.2): a stick model of fuselage, wings, tails
+"""The aircraft model from its parameter file (docs/models.md#the-generic-twin-turboprop): a stick model of fuselage, wings, tails
 and engine nacelles on pitch and yaw mounts, its normal modes with labels, the doublet-lattice
 forces of the lifting surfaces, the hub mode shapes and the rotors' gyroscopic coupling.
 

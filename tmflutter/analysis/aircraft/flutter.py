@@ -1,5 +1,5 @@
 """p-k flutter sweep of an aircraft in modal coordinates with the identified propellers on its hubs
-(SPEC §1, §6.2): [p² M + p (D + G) + K] q = q∞ Q_gen(k) q + Σ_hubs Φ_hubᵀ H(iω, V) Φ_hub q."""
+(docs/theory.md#the-transfer-matrix-method, docs/models.md#the-generic-twin-turboprop): [p² M + p (D + G) + K] q = q∞ Q_gen(k) q + Σ_hubs Φ_hubᵀ H(iω, V) Φ_hub q."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""A user's modal model as tmflutter's aircraft (SPEC §12): the generalized matrices and forces of a
+"""A user's modal model as tmflutter's aircraft (docs/exchange.md): the generalized matrices and forces of a
 Nastran OUTPUT4 file, converted to SI once, turned into mass-normalized modes, with the hub shapes
 in the hub frame and the rotors' gyroscopic coupling.
 

@@ -24,7 +24,7 @@ from ..outputs import Chart, ReportParts, fmt
 from ..table import SensitivityTable
 from .sensitivity import QUICK_SETTINGS
 
-# the issue's maps (elastic blades); rigid blades have no stiffness to vary
+# the default maps (elastic blades; docs/studies.md#interaction-maps); rigid blades have no stiffness to vary
 DEFAULT_PAIRS = {"elastic": (("sweep", "GJ"), ("CL0", "EI_oop"), ("CLa", "sweep")),
                  "rigid": (("CLa", "sweep"), ("CL0", "CMa"))}
 MAX_LEVELS = 10
@@ -84,7 +84,8 @@ def check_ranges(ranges: dict | None, blades: str) -> dict:
 
 
 def bounds_of(names, inputs: StudyInputs, ranges: dict) -> dict:
-    """name → (low, high): the user's range, else the variants file's (SPEC §5's ± changes)."""
+    """name → (low, high): the user's range, else the variants file's (the ± changes of
+    docs/models.md#blade-parameter-variants)."""
     return {n: ranges.get(n) or parameter_range(inputs.propeller, inputs.variants, n) for n in names}
 
 
@@ -121,7 +122,7 @@ class InteractionPlan:
 
 def interactions_study(inputs: StudyInputs, pairs=None, n_levels: int = 3, blades: str = "elastic",
                        aero_model: str = "unsteady", quick: bool = False, ranges: dict | None = None) -> Study:
-    """The maps of ``pairs`` (default: the issue's) on ``blades``: ``n_levels`` equally spaced values
+    """The maps of ``pairs`` (default: ``DEFAULT_PAIRS``) on ``blades``: ``n_levels`` equally spaced values
     over each parameter's range, with its nominal value added where it is not one of them."""
     if blades not in BLADE_MODELS:
         raise InputError(f"unknown blade model {blades!r}; use {' or '.join(BLADE_MODELS)}")

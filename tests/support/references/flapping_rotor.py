@@ -2,7 +2,7 @@
 from rotor-dynamics textbook equations and the propeller data alone (nothing of the library's
 model, identification or analysis), for the tests.
 
-Frames and signs (SPEC §2): nacelle axes x forward, y right, z down; pylon pitch θ about y (nose
+Frames and signs (docs/conventions.md#frames-signs-and-units): nacelle axes x forward, y right, z down; pylon pitch θ about y (nose
 up), yaw ψ about z (nose right), both about a pivot a behind the rotor plane, so that the hub
 centre moves by (0, aψ, −aθ).  The rotor spins at σΩ e_x (σ = −1: clockwise seen from the front);
 blade k points along e_r = (0, cos χ_k, sin χ_k) with χ_k = σΩt + 2πk/N, e_χ = e_x × e_r, and moves
@@ -15,9 +15,9 @@ I_β = ∫ s² dm, S_β = ∫ s dm and J = ∫ r s dm = I_β + e S_β.  Lagrange
 
     I_β β̈ + C_β β̇ + (K_β + J Ω²) β + 2σΩ J w·e_r − J ẇ·e_χ = M_β,aero,
 
-so ω_β² = Ω² (1 + e S_β/I_β) + K_β/I_β (SPEC §9 at β0 = 0), and the terms J (β̈ + Ω² β)(sin χ,
+so ω_β² = Ω² (1 + e S_β/I_β) + K_β/I_β (docs/hubs.md#flap-frequency-and-damping at β0 = 0), and the terms J (β̈ + Ω² β)(sin χ,
 −cos χ) in the pylon's pitch and yaw equations.  The locked rotor adds its inertia about the pivot
-(already in the pylon's I_θ = I_ψ, SPEC §6.1) and the gyroscopic moments M_θ = −σ I_x Ω ψ̇,
+(already in the pylon's I_θ = I_ψ, docs/theory.md#the-simplified-pylon-model) and the gyroscopic moments M_θ = −σ I_x Ω ψ̇,
 M_ψ = σ I_x Ω θ̇.  The multiblade transformation β_k = β_0 + β_1c cos χ_k + β_1s sin χ_k + …,
 with the blade equations projected on Σ_k cos χ_k and Σ_k sin χ_k, leaves the cyclic pair coupled
 to θ, ψ only, with constant coefficients (N ≥ 3).
@@ -26,14 +26,14 @@ Aerodynamics: quasi-steady strip theory linearized about the windmilling trim, a
 section sits at zero angle of attack (no lift, no drag: CD0 = 0, no coning).  A section's lift
 per unit span is ½ ρ U c CLα δW_n, U = √(V² + Ω² r²), δW_n the change of the air's velocity along
 the section normal e_n = −sin ϑ e_t + cos ϑ e_x (ϑ = collective + twist) at the three-quarter-chord
-point (SPEC §4); it acts along e_n at the quarter chord.  The three-quarter-chord point lies c/2
+point (docs/models.md#g5-the-reference-propeller); it acts along e_n at the quarter chord.  The three-quarter-chord point lies c/2
 behind the quarter chord, so the section's rotation rate about its span — from the pylon's rates
 and, on a flapped blade, the share σΩβ of the spin — adds to δW_n:
 
     δW_n = σV sin ϑ (θ cos χ + ψ sin χ) + σ (c/2 − a sin ϑ)(θ̇ cos χ + ψ̇ sin χ)
            + r cos ϑ (ψ̇ cos χ − θ̇ sin χ) − s cos ϑ β̇ + (c/2) Ω β.
 
-Pitch-flap coupling δ3 (SPEC §9): blade k's pitch about its quarter-chord axis is ϑ − k_δ β_k,
+Pitch-flap coupling δ3 (docs/hubs.md#hub-types): blade k's pitch about its quarter-chord axis is ϑ − k_δ β_k,
 k_δ = tan δ3 (positive δ3: flap forward, pitch down).  At the zero-lift trim the flow meets the
 section along −e_c at speed U, so the pitch change turns the normal against it by δW_n = −k_δ U β_k,
 and its rate turns the three-quarter-chord point: δW_n = −k_δ (c/2) β̇_k.  The lift still acts at
@@ -103,7 +103,7 @@ class FlappingRotor:
         [m]; only ``numerical_matrices`` uses them (zero: a point mass, as in ``analytic_matrices``).
     delta3_rad : float
         Pitch-flap coupling δ3 [rad]: blade k's pitch about its quarter-chord axis is
-        ϑ − tan(δ3) β_k (positive δ3: flap forward, pitch down; SPEC §9).
+        ϑ − tan(δ3) β_k (positive δ3: flap forward, pitch down; docs/hubs.md#hub-types).
     """
 
     n_blades: int
@@ -292,7 +292,7 @@ def from_propeller(prop, op=None, collective_rad: float | None = None,
 
 @dataclass(frozen=True)
 class Pylon:
-    """The simplified pylon (SPEC §6.1): pivot a [m] behind the rotor plane, inertia I about it
+    """The simplified pylon (docs/theory.md#the-simplified-pylon-model): pivot a [m] behind the rotor plane, inertia I about it
     [kg m²] of nacelle and locked rotor, the same in pitch and yaw, and structural damping ratio."""
 
     pivot_distance_m: float = 1.0
@@ -313,7 +313,8 @@ def analytic_matrices(rotor: FlappingRotor, pylon: Pylon, f_hz: float, velocity_
     Parameters
     ----------
     velocity_point : {"three_quarter", "quarter"}
-        Where a section's air velocity is taken: SPEC §4's three-quarter chord, or the classical
+        Where a section's air velocity is taken: the three-quarter chord of
+        docs/models.md#g5-the-reference-propeller, or the classical
         quarter chord (for showing what the pitch-rate terms are worth).
 
     Returns
@@ -509,7 +510,7 @@ def numerical_matrices(rotor: FlappingRotor, pylon: Pylon, f_hz: float, t: float
     """M, C, K (N+2, N+2) in multiblade coordinates z = [θ, ψ, β_0, β_1c, β_1s, …] from the
     nonlinear kinematics of all blades at time t [s] (``blade_linearization``), by
     M_z = TᵀMT, C_z = Tᵀ(2MṪ + CT), K_z = Tᵀ(MT̈ + CṪ + KT).  The nacelle brings I minus the
-    locked blades' share (I holds the locked rotor, SPEC §6.1), the support springs and dampers, and
+    locked blades' share (I holds the locked rotor, docs/theory.md#the-simplified-pylon-model), the support springs and dampers, and
     the hub's gyroscopic moments.  Clamped blades: (2, 2)."""
     M, C, K = blade_linearization(rotor, pylon.pivot_distance_m, t)
     Ip, Kp = pylon.inertia_kg_m2, pylon.stiffness(f_hz)
