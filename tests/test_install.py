@@ -30,10 +30,10 @@ def installed(tmp_path_factory):
     base = tmp_path_factory.mktemp("install")
     source = base / "source"
     shutil.copytree(ROOT, source, ignore=IGNORE)
-    # the build backend comes from the package index into pip's isolated build environment, as on
-    # a user's machine
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(base / "dist"),
-                    str(source)], check=True, capture_output=True, text=True)
+    # the build backend of this environment (the dev extra's setuptools), nothing fetched: the default
+    # suite needs no network
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "--no-index",
+                    "-w", str(base / "dist"), str(source)], check=True, capture_output=True, text=True)
     wheel = next((base / "dist").glob("tmflutter-*.whl"))
     venv = base / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
