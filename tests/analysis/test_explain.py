@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tmflutter.analysis.explain import (VERTEX_TOLERANCE, aircraft_flutter_point, aircraft_gradient, derivatives_at,
+from tmflutter.analysis.explain import (aircraft_flutter_point, aircraft_gradient, derivatives_at,
                                         pylon_gradient, with_derivative_changed)
 from tmflutter.analysis.pylon import find_f_stab
 from tmflutter.derivatives import ALL_DERIVATIVES, PITCH_DERIVATIVES, derivative_group
@@ -42,7 +42,7 @@ def _pylon_against_differences(tm, model, names):
     steps = _steps(derivatives_at(tm, None, 0))
     fd = {}
     for n in names:
-        w = [find_f_stab(with_derivative_changed(tm, {n: s * steps[n]}), model, 0, rel_tol=VERTEX_TOLERANCE)
+        w = [find_f_stab(with_derivative_changed(tm, {n: s * steps[n]}), model, 0)
              .omega_stab_rad_s for s in (1.0, -1.0)]
         fd[n] = (w[0] - w[1]) / (2 * steps[n])
     _agree(g.gradient, fd, names)
@@ -56,7 +56,7 @@ def test_pylon_vertex_gradient_against_finite_differences(blades):
     tm = read_transfer_matrix(REFERENCE / f"g5_{blades}_unsteady.h5")
     model = PylonModel.from_toml(None)
     g = _pylon_against_differences(tm, model, ALL_DERIVATIVES)
-    assert g.value == pytest.approx(find_f_stab(tm, model, 0).omega_stab_rad_s, rel=1e-4)  # the pylon command's
+    assert g.value == pytest.approx(find_f_stab(tm, model, 0).omega_stab_rad_s, rel=1e-9)  # the pylon command's
 
 
 @pytest.mark.parametrize("hub", ["g5_articulated", "g5_gimbal"])
@@ -116,7 +116,7 @@ def test_the_decomposition_of_a_small_change_is_linear(tmp_path, capsys):
         assert out["actual_change"] == pytest.approx(out["value"] - out["reference_value"], abs=1e-12)
         assert main(["pylon", str(path), "--json"]) == 0
         pylon = json.loads(capsys.readouterr().out)
-        assert out["value"] == pytest.approx(pylon["omega_stab_rad_s"], rel=1e-4)  # the map's bisection step
+        assert out["value"] == pytest.approx(pylon["omega_stab_rad_s"], rel=1e-9)  # one vertex solve for both
         residuals.append((abs(out["residual"]), abs(out["actual_change"])))
     # a 10 % change of Cn_θ leaves 7 % of Δω_stab to the residual; a 1 % change 0.7 %: second order
     assert residuals[1][0] < 0.01 * residuals[1][1]
@@ -190,6 +190,6 @@ def test_the_gradient_with_an_entry_of_h_against_finite_differences(entry):
         for s in (1.0, -1.0):
             H = tm.H.copy()
             H[0][:, i, j] += s * step * shape
-            w.append(find_f_stab(replace(tm, H=H), model, 0, rel_tol=VERTEX_TOLERANCE).omega_stab_rad_s)
+            w.append(find_f_stab(replace(tm, H=H), model, 0).omega_stab_rad_s)
         fd = (w[0] - w[1]) / (2 * step)
         assert g.entries[entry][part] == pytest.approx(fd, rel=0.01, abs=1e-4 * abs(fd) + 1e-12), (entry, part)

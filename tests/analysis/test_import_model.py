@@ -243,8 +243,8 @@ def test_dmig_export_rebuilds_the_pylon_vertex(tmp_path, g5, rotation):
             B[:, 5, 4] += h
         cards_tm = replace(tm, H=-K[:, None] - 1j * w * B[:, None])
         for op in (0, 1):
-            ref = find_f_stab(fit, PylonModel(), op, rel_tol=1e-9)
-            got = find_f_stab(cards_tm, PylonModel(), op, rel_tol=1e-9)
+            ref = find_f_stab(fit, PylonModel(), op)
+            got = find_f_stab(cards_tm, PylonModel(), op)
             assert got.omega_stab_rad_s == pytest.approx(ref.omega_stab_rad_s, rel=1e-6)
             assert got.critical_whirl == ref.critical_whirl
 

@@ -174,6 +174,54 @@ def test_map_and_vertex(g5_unsteady):
     assert d["omega_stab_rad_s"] == pytest.approx(2 * math.pi * f)
 
 
+def _least_damped(modes):
+    """Re p/|p| of each point's least damped tracked root (the test's own reading of the roots)."""
+    p = modes.result.p
+    return np.max(p.real / np.abs(p), axis=-1)
+
+
+def test_pylon_explain_and_find_f_stab_give_one_vertex_at_the_crossing(tmp_path, capsys, g5_unsteady):
+    """One ω_stab for every user: ``pylon --json``, ``explain --json`` and ``find_f_stab`` agree to
+    1e-9, and the vertex is the flutter crossing itself: the least damped root's Re p changes sign
+    between f_stab (1 ∓ 1e-8), and the unstable flag (which needs Re p/|p| > 1e-9) is set 1e-6 below
+    and clear 1e-6 above."""
+    from tmflutter.cli import main
+    from tmflutter.io.hdf5 import write_transfer_matrix
+    h = tmp_path / "h.h5"
+    write_transfer_matrix(h, g5_unsteady)
+    model = PylonModel()
+    vertex = find_f_stab(g5_unsteady, model)
+    assert main(["pylon", str(h), "--json"]) == 0
+    pylon = json.loads(capsys.readouterr().out)
+    assert main(["explain", str(h), "--json"]) == 0
+    explained = json.loads(capsys.readouterr().out)
+    assert pylon["omega_stab_rad_s"] == pytest.approx(vertex.omega_stab_rad_s, rel=1e-9)
+    assert explained["value"] == pytest.approx(vertex.omega_stab_rad_s, rel=1e-9)
+    f = vertex.f_stab_hz * (1 + np.array([-1e-8, 1e-8, -1e-6, 1e-6]))
+    modes = pylon_modes(g5_unsteady, model, f, f)
+    assert np.all(modes.result.converged)
+    below, above = _least_damped(modes)[:2]
+    assert below > 0 > above
+    assert list(modes.unstable[2:]) == [True, False]
+
+
+def test_a_static_divergence_vertex_is_where_the_stiffness_is_cancelled(g5_unsteady):
+    """Constant real loads M_θ = q_θ θ, M_ψ = q_ψ ψ on the gyroscopic, damped pylon: a real root
+    passes through p = 0 where det(K − Q) changes sign, so the pitch support diverges below
+    K_θ = q_θ (an odd number of negative stiffnesses: gyroscopic terms cannot stabilize it) and the
+    vertex is f = √(q_θ/I_θ)/2π = 5 Hz exactly, above the yaw support's 4 Hz."""
+    model = PylonModel(damping_ratio=0.3)
+    q = [model.pitch_inertia_kg_m2 * (2 * math.pi * 5.0) ** 2, model.yaw_inertia_kg_m2 * (2 * math.pi * 4.0) ** 2]
+    H = np.zeros_like(g5_unsteady.H)
+    H[:, :, 4, 4], H[:, :, 5, 5] = q
+    tm = replace(g5_unsteady, H=H)
+    vertex = find_f_stab(tm, model)
+    assert vertex.f_stab_hz == pytest.approx(5.0, rel=1e-9)
+    f = np.array([5.0 * (1 - 1e-6), 5.0 * (1 + 1e-6)])
+    modes = pylon_modes(tm, model, f, f)
+    assert list(modes.divergent) == [True, False] and not np.any(modes.flutter)
+
+
 def test_pylon_command(tmp_path, capsys, g5_unsteady, g5_quasi_steady):
     from tmflutter.cli import main
     from tmflutter.io.hdf5 import write_transfer_matrix

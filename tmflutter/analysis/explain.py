@@ -35,8 +35,8 @@ from .aircraft.flutter import AircraftProblem, aircraft_flutter
 from .flutter import pk_solve
 from .pylon import find_f_stab, generalized_aero, gyroscopic, hub_motion, pylon_modes
 
-# The vertex and the flutter speed are solved this tightly before they are differentiated.
-VERTEX_TOLERANCE = 1e-10
+# The flutter speed is solved this tightly before it is differentiated (the pylon's vertex is
+# ``find_f_stab``'s, to ``pylon.VERTEX_TOLERANCE``: the pylon command's own number).
 FLUTTER_SPEED_TOLERANCE = 1e-9  # [m/s]
 
 
@@ -147,14 +147,15 @@ class FlutterGradient:
 
 def pylon_gradient(tm: TransferMatrix, model: PylonModel, op: int = 0, names=ALL_DERIVATIVES) -> FlutterGradient:
     """∂ω_stab/∂C_k of the pylon's vertex at operating point ``op``."""
-    vertex = find_f_stab(tm, model, op, rel_tol=VERTEX_TOLERANCE)
+    vertex = find_f_stab(tm, model, op)
     if not math.isfinite(vertex.f_stab_hz):
         raise InputError(f"{tm.label} has no stability vertex on the pylon map: nothing to explain")
     f = vertex.f_stab_hz
     modes = pylon_modes(tm, model, np.array([f]), np.array([f]), op)
     crit = int(np.argmax(modes.result.p[0].real / np.abs(modes.result.p[0])))
     p = complex(modes.result.p[0, crit])
-    if not modes.flutter[0] or modes.divergent[0] or abs(p.real) > 1e-6 * abs(p):
+    # the vertex is the crossing Re p = 0 itself, where the flutter flag (Re p/|p| > 1e-9) is just off
+    if modes.whirl[0, crit] is None or modes.divergent[0] or abs(p.real) > 1e-6 * abs(p):
         raise InputError(f"{tm.label}'s pylon vertex is not a whirl-flutter crossing (static divergence, or no "
                          "oscillatory root at Re p = 0): its gradient is not explained by this method")
     table = generalized_aero(tm, model.pivot_distance_m, op)

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..conventions import angular_momentum, finite_or_none, spin_sign, whirl_sense
 from ..errors import InputError
@@ -52,6 +53,9 @@ def gyroscopic(tm: TransferMatrix, op: int = 0) -> np.ndarray:
 # rounding of an undamped system leaves Re p ≈ 1e-38 that must not read as flutter.
 STATIC_TOLERANCE = 1e-9
 UNSTABLE_TOLERANCE = 1e-9
+# ω_stab is solved to this relative tolerance in f, once for every user: the map, the studies and
+# explain's gradient (which differentiates the crossing) call the same ``find_f_stab``.
+VERTEX_TOLERANCE = 1e-10
 
 
 def whirl_direction(p: np.ndarray, vectors: np.ndarray, rotation: str) -> np.ndarray:
@@ -149,8 +153,9 @@ def pylon_modes(tm: TransferMatrix, model: PylonModel, f_pitch_hz, f_yaw_hz, op:
 
 @dataclass(frozen=True)
 class StabilityVertex:
-    """ω_stab/2π: the largest unstable f on the diagonal f_pitch = f_yaw [Hz] (NaN if none in the
-    map's range), with the whirl direction and frequency [Hz] of the critical mode there."""
+    """ω_stab/2π: the largest unstable f on the diagonal f_pitch = f_yaw [Hz] — where the critical
+    root's Re p crosses zero, or the divergence boundary (``find_f_stab``); NaN if none in the map's
+    range — with the whirl direction and frequency [Hz] of the critical mode there."""
 
     f_stab_hz: float
     critical_whirl: str | None
@@ -214,28 +219,75 @@ class StabilityMap:
         return plot_stability_map(self, ax=ax, overlay=overlay)
 
 
-def find_f_stab(tm: TransferMatrix, model: PylonModel, op: int = 0, rel_tol: float = 1e-4) -> StabilityVertex:
-    """ω_stab/2π: the largest unstable f on the diagonal f_pitch = f_yaw, by a scan at twice the
-    map's resolution and bisection to ``rel_tol``, with the critical mode's whirl and frequency."""
+def _critical_growth(modes: PylonModes) -> np.ndarray:
+    """Re p/|p| of the least damped oscillatory tracked root, (...,): positive while it flutters
+    (−∞ where no tracked root is oscillatory)."""
+    p = modes.result.p
+    oscillatory = np.abs(p.imag) > STATIC_TOLERANCE * np.abs(p)
+    growth = p.real / np.maximum(np.abs(p), np.finfo(float).tiny)
+    return np.max(np.where(oscillatory, growth, -np.inf), axis=-1)
+
+
+def find_f_stab(tm: TransferMatrix, model: PylonModel, op: int = 0) -> StabilityVertex:
+    """ω_stab/2π: the largest unstable f on the diagonal f_pitch = f_yaw [Hz], solved to
+    ``VERTEX_TOLERANCE``, with the critical mode's whirl and frequency there.
+
+    A scan at twice the map's resolution brackets the last unstable point.  Where the instability
+    there is whirl flutter, the vertex is the zero of the critical root's Re p/|p| between that point
+    and the next scan point where it is negative (Brent's method: ~6 p-k solves where bisection
+    takes ~30).  The unstable flag, which needs Re p/|p| > ``UNSTABLE_TOLERANCE`` to read past
+    rounding, switches a little below that zero (~5e-8 relative for G5).  Where the instability is
+    static divergence — a real root through p = 0, across which Re p/|p| jumps from −1 to +1 rather
+    than crossing zero — the flag itself is bisected; so it is, too, if divergence turns up inside a
+    flutter bracket.
+
+    Returns NaN when the whole diagonal is stable; raises ``InputError`` when the top of the map is
+    still unstable."""
     grid = model.grid
     f = np.linspace(grid.f_min_hz, grid.f_max_hz, 2 * grid.n_points)
-    unstable = pylon_modes(tm, model, f, f, op).unstable
+    scan = pylon_modes(tm, model, f, f, op)
+    unstable = scan.unstable
     if not np.any(unstable):
         return StabilityVertex(math.nan, None, math.nan)
     top = int(np.flatnonzero(unstable)[-1])
     if top == len(f) - 1:
         raise InputError(f"{tm.label} is still unstable at the top of "
                          f"the pylon map ({grid.f_max_hz:g} Hz): raise f_max_hz in the [map] table")
-    lo, hi = f[top], f[top + 1]
-    while hi - lo > rel_tol * lo * 0.5:
-        mid = 0.5 * (lo + hi)
-        if pylon_modes(tm, model, np.array([mid]), np.array([mid]), op).unstable[0]:
-            lo = mid
-        else:
-            hi = mid
-    modes = pylon_modes(tm, model, np.array([lo]), np.array([lo]), op)
+    solved = {}
+
+    def modes_at(x: float) -> PylonModes:
+        if x not in solved:
+            solved[x] = pylon_modes(tm, model, np.array([x]), np.array([x]), op)
+        return solved[x]
+
+    diverged = []
+
+    def critical_growth(x: float) -> float:
+        modes = modes_at(x)
+        diverged.append(bool(modes.divergent[0]))
+        return float(_critical_growth(modes)[0])
+
+    damped = np.flatnonzero(_critical_growth(scan)[top + 1:] < 0.0)  # above top all are flagged stable
+    f_stab = None
+    if scan.flutter[top] and not scan.divergent[top] and damped.size:
+        lo, hi = float(f[top]), float(f[top + 1 + damped[0]])
+        # the ends as the root finder sees them: fluttering below, damped above, neither diverging
+        if critical_growth(lo) > 0.0 > critical_growth(hi) and modes_at(lo).flutter[0] and not any(diverged):
+            root = brentq(critical_growth, lo, hi, xtol=VERTEX_TOLERANCE * lo)
+            if not any(diverged):
+                f_stab = root
+    if f_stab is None:  # bisection on the unstable flag
+        lo, hi = float(f[top]), float(f[top + 1])
+        while hi - lo > VERTEX_TOLERANCE * lo:
+            mid = 0.5 * (lo + hi)
+            if modes_at(mid).unstable[0]:
+                lo = mid
+            else:
+                hi = mid
+        f_stab = lo
+    modes = modes_at(f_stab)
     critical = int(np.argmax(modes.result.p[0].real / np.abs(modes.result.p[0])))
-    return StabilityVertex(float(lo), modes.whirl[0, critical], float(modes.result.frequency_hz[0, critical]))
+    return StabilityVertex(float(f_stab), modes.whirl[0, critical], float(modes.result.frequency_hz[0, critical]))
 
 
 def stability_map(tm: TransferMatrix, model: PylonModel, op: int = 0) -> StabilityMap:
