@@ -148,36 +148,85 @@ def plot_stability_map(smap, ax=None, overlay=()):
     return ax
 
 
-def plot_vg(result, axes=None, n_label: int = 6, damping: str = "zeta"):
+def _mode_palette() -> list:
+    """The colours of the modes in V-g/V-f charts: tab10 without its red (the flutter point's
+    marker) and grey (the modes left uncoloured), then the light shades of the same eight."""
+    dark, pairs = plt.get_cmap("tab10").colors, plt.get_cmap("tab20").colors
+    kept = [i for i in range(10) if i not in (3, 7)]
+    return [dark[i] for i in kept] + [pairs[2 * i + 1] for i in kept]
+
+
+def mode_colours(label_lists) -> dict:
+    """One colour per mode label over several panels or results (``label_lists``: each one's
+    labels), in order of first appearance: a mode keeps its colour in every panel, and different
+    modes get different colours (16 of them before the palette repeats)."""
+    palette = _mode_palette()
+    out = {}
+    for labels in label_lists:
+        for label in labels:
+            if label not in out:
+                out[label] = palette[len(out) % len(palette)]
+    return out
+
+
+def _mode_handles(colours: dict, drawn, critical=()) -> list:
+    """Legend handles of the labels in ``drawn`` (once each, in the colour map's order), the
+    critical ones thick as they are drawn."""
+    return [plt.Line2D([], [], color=c, lw=2.4 if label in critical else 1.0, label=label)
+            for label, c in colours.items() if label in drawn]
+
+
+def _vg_labels(result, n_label: int) -> list:
+    """The modes ``plot_vg`` colours: the critical one and the ``n_label`` least damped, in the
+    sweep's order."""
+    sweep = result.sweep
+    least = set(np.argsort(np.min(sweep.damping_ratio, axis=0))[:n_label])
+    return [label for j, label in enumerate(sweep.labels) if j in least or label == result.critical_label]
+
+
+def vg_colours(results, n_label: int = 6) -> dict:
+    """The colour map of ``plot_vg`` shared by several aircraft sweeps drawn side by side: each
+    one's critical and ``n_label`` least damped modes, a colour per label."""
+    return mode_colours(_vg_labels(r, n_label) for r in results)
+
+
+def plot_vg(result, axes=None, n_label: int = 6, damping: str = "zeta", colours: dict | None = None):
     """V-g and V-f diagrams of an aircraft p-k sweep: damping and frequency of every tracked elastic
-    mode against airspeed, the critical mode highlighted and named, the flutter point marked.
+    mode against airspeed, the least damped modes in colour (a colour per mode label, the same in
+    both panels), the rest grey, the critical mode thick and named, the flutter point marked.
     ``damping`` "zeta" draws ζ = −Re p/|p| (positive stable), "g" Nastran's g = 2 Re p/Im p
-    (positive unstable).  Returns the (2,) axes."""
+    (positive unstable).  ``colours`` (label → colour, e.g. ``vg_colours`` of several results
+    drawn side by side) colours the modes it names, so that a mode has one colour in every panel;
+    by default this result's critical and ``n_label`` least damped modes.  Returns the (2,) axes."""
     sweep = result.sweep
     if axes is None:
         fig, axes = plt.subplots(2, 1, figsize=(8, 8), sharex=True, constrained_layout=True)
     ax_g, ax_f = axes
     V = sweep.airspeed_m_s
     zeta, freq = sweep.damping_ratio, sweep.frequency_hz
-    critical = sweep.labels.index(result.critical_label) if result.critical_label else None
-    # the least damped modes in colour, the rest grey
-    order = np.argsort(np.min(zeta, axis=0))
+    if colours is None:
+        colours = mode_colours([_vg_labels(result, n_label)])
     if damping == "g":  # Nastran's g = 2 Re p / Im p, positive unstable
         zeta = 2.0 * sweep.p.real / np.maximum(np.abs(sweep.p.imag), 1e-300)
-    coloured = [j for j in order[:n_label] if j != critical]
-    for j in range(zeta.shape[1]):
-        if j == critical:
-            continue
-        style = dict(lw=1.0, label=sweep.labels[j]) if j in coloured else dict(color="0.8", lw=0.6)
-        ax_g.plot(V, zeta[:, j], **style)
-        ax_f.plot(V, freq[:, j], **style)
-    if critical is not None:
-        for ax, y in ((ax_g, zeta), (ax_f, freq)):
-            ax.plot(V, y[:, critical], color="tab:red", lw=2.2, label=f"{sweep.labels[critical]} (critical)")
+    drawn = set()
+    for grey in (True, False):  # the grey modes first, under the coloured ones
+        for j, label in enumerate(sweep.labels):
+            if (label in colours) == grey:
+                continue
+            if grey:
+                style = dict(color="0.8", lw=0.6)
+            else:
+                style = dict(color=colours[label], lw=2.4 if label == result.critical_label else 1.0)
+                drawn.add(label)
+            ax_g.plot(V, zeta[:, j], **style)
+            ax_f.plot(V, freq[:, j], **style)
+    if result.critical_label is not None:
         ax_g.plot([result.V_F_m_s], [0.0], "o", color="tab:red", mec="k")
         ax_f.plot([result.V_F_m_s], [result.flutter_frequency_hz], "o", color="tab:red", mec="k")
-        ax_g.annotate(f"V_F = {result.V_F_m_s:.1f} m/s\n{result.flutter_frequency_hz:.2f} Hz",
-                      (result.V_F_m_s, 0.0), xytext=(8, 10), textcoords="offset points", fontsize=8)
+        left = result.V_F_m_s > 0.5 * (V[0] + V[-1])  # the text on the side with room for it
+        ax_g.annotate(f"V_F = {result.V_F_m_s:.1f} m/s, {result.flutter_frequency_hz:.2f} Hz\n"
+                      f"{result.critical_label}", (result.V_F_m_s, 0.0), xytext=(-8 if left else 8, 10),
+                      textcoords="offset points", ha="right" if left else "left", fontsize=8)
     ax_g.axhline(0.0, color="k", lw=0.7)
     if damping == "g":
         ax_g.set_ylabel("g = 2 Re p / Im p [-] (positive: unstable)")
@@ -190,8 +239,9 @@ def plot_vg(result, axes=None, n_label: int = 6, damping: str = "zeta"):
     ax_f.set_ylim(0, min(np.max(freq) * 1.05, 20.0))
     for ax in axes:
         ax.grid(True, lw=0.4)
-    ax_g.legend(fontsize=7, ncol=2, loc="upper left")
-    ax_g.set_title(f"p-k sweep, {result.propeller or 'no propellers'}", fontsize=9)
+    critical = {result.critical_label} if result.critical_label else set()
+    ax_g.legend(handles=_mode_handles(colours, drawn, critical), fontsize=7, ncol=2, loc="upper left")
+    ax_g.set_title(f"p-k sweep, {result.propeller or 'no propellers'} (thick: the critical mode)", fontsize=9)
     return np.asarray(axes)
 
 
@@ -404,23 +454,27 @@ def _wingtip_caption(r) -> str:
 
 def plot_wingtip_sweeps(rows, title: str, f_max_hz: float = 25.0):
     """V-g (top) and V-f (bottom) of each configuration of a wingtip-study group, one column each:
-    the tracked modes below ``f_max_hz`` at the lowest airspeed (one colour per mode), the critical
-    one thick, the flutter point marked."""
+    the tracked modes below ``f_max_hz`` at the lowest airspeed, a colour per mode label shared by
+    every column (the configurations' modes differ in order and in kind), the critical one thick,
+    the flutter point marked, one legend of every mode drawn below the panels."""
     n = len(rows)
-    fig, axes = plt.subplots(2, n, figsize=(2.6 * n + 1.0, 6.0), sharex="col", sharey="row", squeeze=False,
+    fig, axes = plt.subplots(2, n, figsize=(2.6 * n + 1.0, 6.6), sharex="col", sharey="row", squeeze=False,
                              constrained_layout=True)
-    for col, row in enumerate(rows):
+    shown = []  # per column: (index, label) of the modes drawn
+    for row in rows:
+        s = row.result.sweep
+        freq = np.asarray(s["frequency_hz"])
+        shown.append([(j, label) for j, label in enumerate(s["labels"]) if freq[0, j] <= f_max_hz])
+    colours = mode_colours([label for _, label in modes] for modes in shown)
+    for col, (row, modes) in enumerate(zip(rows, shown)):
         r = row.result
         s = r.sweep
         V = np.asarray(s["airspeed_m_s"])
         zeta, freq = np.asarray(s["damping_ratio"]), np.asarray(s["frequency_hz"])
         ax_g, ax_f = axes[0, col], axes[1, col]
-        for j, label in enumerate(s["labels"]):
-            if freq[0, j] > f_max_hz:
-                continue
-            # one colour per mode in every column; the critical mode drawn thick
-            style = dict(color=f"C{j % 10}", lw=2.6 if label == r.critical_mode else 1.0)
-            ax_g.plot(V, zeta[:, j], label=label if col == 0 else None, **style)
+        for j, label in modes:
+            style = dict(color=colours[label], lw=2.6 if label == r.critical_mode else 1.0)
+            ax_g.plot(V, zeta[:, j], **style)
             ax_f.plot(V, freq[:, j], **style)
         if np.isfinite(r.V_F_m_s):
             ax_g.plot([r.V_F_m_s], [0.0], "o", color="tab:red", mec="k")
@@ -433,8 +487,10 @@ def plot_wingtip_sweeps(rows, title: str, f_max_hz: float = 25.0):
     axes[1, 0].set_ylabel("frequency [Hz]")
     axes[0, 0].set_ylim(-0.03, 0.15)
     axes[1, 0].set_ylim(0.0, f_max_hz)
-    axes[0, 0].legend(fontsize=6, loc="upper left")
-    fig.suptitle(title, fontsize=10)
+    if colours:  # thin handles: a mode critical in one column is an ordinary line in another
+        fig.legend(handles=_mode_handles(colours, set(colours)), loc="outside lower center", fontsize=7,
+                   ncol=min(len(colours), 5))
+    fig.suptitle(f"{title} — thick: the critical mode, ●: the flutter point", fontsize=10)
     return fig
 
 

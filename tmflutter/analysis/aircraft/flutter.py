@@ -122,9 +122,11 @@ class AircraftFlutter:
                                      "whirl": None})
         return out
 
-    def plot(self, axes=None, damping: str = "zeta"):
+    def plot(self, axes=None, damping: str = "zeta", colours: dict | None = None):
+        """V-g and V-f (``present.plots.plot_vg``); ``colours``: label → colour shared with other
+        sweeps drawn beside this one (``present.plots.vg_colours``)."""
         from ...present.plots import plot_vg
-        return plot_vg(self, axes=axes, damping=damping)
+        return plot_vg(self, axes=axes, damping=damping, colours=colours)
 
 
 @dataclass(frozen=True)
