@@ -54,13 +54,18 @@ def test_thrust_study_csv_against_direct_identification_and_rerun(tmp_path, inpu
     assert tuple(rows[0]) == THRUST_COLUMNS
     prop = inputs.propeller
     settings = study.settings(inputs.settings, "rigid")
-    op = replace(prop.reference, trim="power", trim_target=400e3)
-    direct = identify(Case(prop, op, "rigid", "unsteady-inflow", settings))
-    vertex = find_f_stab(direct, inputs.pylon)
+    # both airspeeds identified together, as the study's file holds them: a file has one rotor
+    # inertia, the first operating point's, and the power trim changes the collective (and I_x, by
+    # 3e-4) between them — ω_stab at the reference point moves 2e-5 with it
+    ops = [replace(prop.reference, airspeed_m_s=f * prop.reference.airspeed_m_s, trim="power", trim_target=400e3)
+           for f in study.airspeed_factors]
+    direct = identify([Case(prop, op, "rigid", "unsteady-inflow", settings) for op in ops])
+    ref = list(study.airspeed_factors).index(1.0)
+    vertex = find_f_stab(direct, inputs.pylon, ref)
     row = next(r for r in rows if r["aero"] == "unsteady-inflow")
     assert float(row["omega_stab_rad_s"]) == pytest.approx(vertex.omega_stab_rad_s, rel=1e-9)  # CSV: 10 digits
-    assert float(row["thrust_N"]) == pytest.approx(direct.thrust_N[0], rel=1e-9)
-    assert float(row["Cn_theta"]) == pytest.approx(direct.derivatives()["Cn_theta"][0], rel=1e-9)
+    assert float(row["thrust_N"]) == pytest.approx(direct.thrust_N[ref], rel=1e-9)
+    assert float(row["Cn_theta"]) == pytest.approx(direct.derivatives()["Cn_theta"][ref], rel=1e-9)
     assert row["trim"] == "power" and float(row["target"]) == 400e3
     merged = read_transfer_matrix(tmp_path / "transfer_matrices" / f"{configs[0].name}.h5")
     power = shaft_power(merged.torque_Nm, merged.rotor_speed_rad_s, prop.spin_sign)
