@@ -39,9 +39,10 @@ def _which(line, panel_curves):
 
 
 def _check_identity(axes_curves, legend_entries, grey=None):
-    """Every line of a label has one colour over all panels, different labels different colours,
-    and the legend entries (text → colour) are exactly the coloured labels drawn, once each."""
-    colour_of = {}
+    """Every line of a label has one colour over all panels (a mode grey in one panel is grey in
+    all), different labels different colours, and the legend entries (text → colour) are exactly
+    the coloured labels drawn, once each."""
+    colour_of, greyed = {}, set()
     for ax, curves in axes_curves:
         for line in ax.get_lines():
             label = _which(line, curves)
@@ -49,9 +50,11 @@ def _check_identity(axes_curves, legend_entries, grey=None):
                 continue
             colour = to_rgba(line.get_color())
             if grey is not None and colour == to_rgba(grey):
+                greyed.add(label)
                 continue
             colour_of.setdefault(label, set()).add(colour)
     assert colour_of and all(len(c) == 1 for c in colour_of.values()), colour_of
+    assert not greyed & set(colour_of), greyed & set(colour_of)
     single = {label: next(iter(c)) for label, c in colour_of.items()}
     assert len(set(single.values())) == len(single)  # different modes, different colours
     texts = [t for t, _ in legend_entries]
