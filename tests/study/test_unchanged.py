@@ -171,7 +171,9 @@ def test_the_morris_screening_writes_what_it_wrote(screening_runs):
     _, _, morris, proc = screening_runs
     assert proc.returncode == 0, proc.stderr
 
-    def effects(j):  # the effect rows in morris.csv's order: output, then parameter
+    def effects(j):  # the effect rows in morris.csv's order: output (Δω_stab, V_F), then parameter
+        rows = [j["effects"][output]["parameters"][name] for output in ("d_omega_stab_pct", "V_F_m_s")
+                for name in j["parameters"]]
         return [dict(mu_star=p["mu_star"], mu=p["mu"], sigma=p["sigma"], sigma_over_mu_star=p["sigma"] / p["mu_star"])
-                for output in j["effects"].values() for p in output["parameters"].values()]
+                for p in rows]
     assert_unchanged(morris, "morris", "morris.json", {"morris_runs.csv": lambda j: j["runs"], "morris.csv": effects})
