@@ -382,3 +382,22 @@ def test_output_directory_that_is_a_file(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tmflutter.cli", "sensitivity", "--study", "quick", "-o", str(blocker)],
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 2 and "a file is in the way" in proc.stderr, proc.stderr
+
+
+def test_one_omega_stab_for_one_file(quick_study_dir, capsys):
+    """The study's CSV and report, ``pylon --json`` and ``explain --json`` on the study's own transfer
+    matrix give the same ω_stab (to 1e-9): one vertex solve for all of them."""
+    from tmflutter.cli import main
+    out, proc = quick_study_dir
+    assert proc.returncode == 0, proc.stderr
+    rows = {(r["variant"], r["blades"]): r for r in csv.DictReader((out / "sensitivity.csv").read_text().splitlines())}
+    report = (out / "report.md").read_text()
+    for variant, blades in (("nominal", "rigid"), ("CMa_const_plus", "elastic")):
+        tm = out / "transfer_matrices" / f"{variant}-{blades}.h5"
+        study = float(rows[(variant, blades)]["omega_stab_rad_s"])
+        assert main(["pylon", str(tm), "--op", "3", "--json"]) == 0
+        pylon = json.loads(capsys.readouterr().out)["omega_stab_rad_s"]
+        assert main(["explain", str(tm), "--op", "3", "--json"]) == 0
+        explain = json.loads(capsys.readouterr().out)["value"]
+        assert pylon == pytest.approx(study, rel=1e-9) and explain == pytest.approx(study, rel=1e-9)
+        assert f"| {variant} | {blades} | {study:.4f} |" in report
