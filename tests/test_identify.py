@@ -197,3 +197,25 @@ def test_three_bladed_rotor_at_low_airspeed_matches_direct_strip_theory():
     _assert_derivatives_agree(d, direct, rel=1e-4, floor=3e-5)
     assert tm.isotropy_error[0] < 1e-6
     assert 1e-4 < tm.linearity_error[0] < 0.05
+
+
+@pytest.mark.slow
+def test_an_identification_does_not_depend_on_the_kernel_cache(tmp_path):
+    """The same identification in a process that compiles the kernels (numba's cache cold) and in
+    one that loads them from the cache gives the same H to the bit — on a gimballed rotor, where the
+    fastmath kernels once differed by 2e-7 of H between the two."""
+    import os
+    import subprocess
+    import sys
+    import numpy as np
+    script = ("import sys, numpy as np\n"
+              "from dataclasses import replace\n"
+              "from tmflutter.inputs.case import load_cases\n"
+              "from tmflutter.identify import identify\n"
+              "cases = load_cases('g5_gimbal', aero_model='unsteady')\n"
+              "cases = [replace(c, settings=replace(c.settings, record_s=0.5, df_hz=0.5)) for c in cases]\n"
+              "np.save(sys.argv[1], identify(cases).H)\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    for name in ("cold.npy", "warm.npy"):
+        subprocess.run([sys.executable, "-c", script, str(tmp_path / name)], env=env, check=True)
+    assert np.array_equal(np.load(tmp_path / "cold.npy"), np.load(tmp_path / "warm.npy"))

@@ -18,12 +18,19 @@ from tmflutter.io.hdf5 import write_transfer_matrix
 
 from support import REFERENCE, cases
 
+# Rigid blades: H (and every array) to 1e-12 of its largest entry.  The reference was written by
+# kernels compiled with fastmath (reassociated sums); without it H moved by 2.1e-13 of its largest
+# entry, and the numbers the fit and the trim make from H by the same absolute amounts: the
+# derivatives by 1.3e-13 (3e-12 of the smallest, Cy_θ and Cz_ψ, 0.038), so each derivative is held to
+# 1e-12 of the largest of the file's derivatives (|Cz_θ| = 0.32); the trim's thrust and torque, zero
+# at windmilling to 6e-12 N and N m, by 1.2e-12, so they are held to TRIM_ATOL absolute.
 RTOL = 1e-12
+TRIM_ATOL = 1e-10
 # Elastic blades: a fresh process reproduces the reference to the bit (also with other heap states
 # tried by hand), but an identification late in a long test session of a clean-clone CI run differed
 # by 5e-12 of H's largest entry — the static equilibrium is a Newton solve converged to 1e-11 rad and
-# the compiled kernels sum with reassociation, so another path to the last bits is no surprise.  Not
-# traced further; compared to 1e-10 (rigid blades: bit-identical everywhere).
+# the compiled kernels then summed with reassociation (fastmath, since dropped), so another path to
+# the last bits was no surprise.  Compared to 1e-10 (rigid blades: within 1e-12 everywhere).
 RTOL_ELASTIC = 1e-10
 # Quantities near the rounding level move more than 1e-10 of their own size between process states:
 # the self-checks (differences of nearly equal quantities: 7e-11 and 2.4e-12 measured), the trim's
@@ -31,12 +38,13 @@ RTOL_ELASTIC = 1e-10
 # converges to ~1e-3 N m).  With elastic blades each number is compared to 1e-10 of the largest of
 # its dataset or 1e-9 (SI units, or dimensionless) absolute, whichever is larger.
 ELASTIC_ATOL = 1e-9
-# The self-checks are differences of nearly equal quantities: on the 2026-12-17 session's machine the
-# code of commit 1e4c510 (and every later one) reproduced the rigid H to 1.1e-13 of its largest entry,
-# not to the bit — numba compiles the kernel for the host CPU, and another vector width sums in
-# another order — which moved the isotropy error (7.96e-11) by 5.4e-16.  Compared to 1e-12 absolute
-# (they are dimensionless; the limits they are checked against are 1e-2).
-CHECKS_ATOL = 1e-12
+# The self-checks are differences of nearly equal quantities: the rigid file's isotropy error
+# (7.96e-11 in the reference) is rounding itself, and it moves with any change of the order in which
+# the kernels sum — 5.4e-16 on another machine's vector width, 6.5e-12 when the kernels stopped being
+# compiled with fastmath (reassociation; docs/development.md#layout, model/kernels.py), which left H
+# within 1e-12 of its largest entry.  Compared to 1e-10 absolute: still 1e-8 of the limit (1e-2) it
+# is checked against, and two orders below the elastic files' 1e-9 for the same reason.
+CHECKS_ATOL = 1e-10
 # Provenance that differs between any two runs, by design.
 VOLATILE_ATTRIBUTES = {"created_utc"}
 # The reference files are schema version 1; version 2 (docs/operating-points.md) adds the trim kind and target,
@@ -84,7 +92,10 @@ def test_identification_file_equals_the_reference(blades, g5, tmp_path):
         if key.lstrip("@") in VOLATILE_ATTRIBUTES or key == "@schema_version":
             continue
         if blades == "rigid":
-            _assert_same(new[key], old[key], key, atol=CHECKS_ATOL if key.startswith("checks/") else 0.0)
+            atol = CHECKS_ATOL if key.startswith("checks/") else TRIM_ATOL if key in ("thrust_N", "torque_Nm") else 0.0
+            if key.startswith("derivatives/"):
+                atol = RTOL * max(float(np.max(np.abs(v))) for k, v in old.items() if k.startswith("derivatives/"))
+            _assert_same(new[key], old[key], key, atol=atol)
         else:
             _assert_same(new[key], old[key], key, RTOL_ELASTIC, ELASTIC_ATOL)
 

@@ -4,6 +4,13 @@ numba's on-disk cache checks only the source file of a cached function, not the 
 functions it calls, so a kernel split over modules would keep running stale code after an edit.
 Keeping all jitted code here makes any change recompile all of it.  ``aero`` and ``simulate``
 re-export what they use; the physics is documented there.
+
+No function here is compiled with fastmath: with LLVM's reassociation and contraction allowed, a
+kernel loaded from numba's cache ran other machine code than the same kernel compiled in the process
+(the cached object code is emitted apart from the JIT's), so one identification gave two answers —
+2e-7 of H apart on the gimballed G5, enough to flip the fast method's fallback on a borderline tail
+fit — by whether the cache was warm.  Without it the two agree to the bit; the loops are no slower
+(G5 rigid 0.164 against 0.169 s, elastic 2.25 against 2.14 s per operating point, in one run).
 """
 
 import math
@@ -229,10 +236,7 @@ def advance_inflow(sec, work, params):
         params[P_VZ] = eh * params[P_VZ] + (1.0 - eh) * params[P_GAIN_H] * moment_z
 
 
-_FAST = {"contract", "reassoc", "nsz", "arcp"}  # no 'nnan'/'ninf': a diverging run must still show NaN
-
-
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _section_loads_quasi_steady(flow, sec, work, rho):
     half_rho = 0.5 * rho
     for s in range(sec.shape[1]):
@@ -260,14 +264,14 @@ def _relative_flow(flow, sec, s):
 
 # The unsteady model runs in three loops so that the two heavy ones vectorize (a loop that writes
 # many scratch rows does not: the compiler gives up proving that they do not overlap).
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _section_alpha(flow, sec, work):
     for s in range(sec.shape[1]):
         Wc, Wn = _relative_flow(flow, sec, s)
         work[ALPHA, s] = fast_atan2(Wn, -Wc)
 
 
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _advance_wagner_states(state, work):
     # α_eff from the circulatory lag; a loop of few output rows vectorizes
     one_minus_a_sum = 1.0 - (WAGNER_A[0] + WAGNER_A[1] + WAGNER_A[2])
@@ -287,7 +291,7 @@ def _advance_wagner_states(state, work):
         work[ALPHA_EFF, s] = one_minus_a_sum * alpha + x1 + x2 + x3
 
 
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _non_circulatory(flow, sec, state, work, rho, dt):
     # apparent-mass lift and moment per unit span from the rates of w_mid and α̇
     half_inv_dt = 0.5 / dt
@@ -311,7 +315,7 @@ def _non_circulatory(flow, sec, state, work, rho, dt):
         work[MOMENT_NC, s] = -mass * bh * (0.5 * w_mid_dot + 0.5 * U * alpha_dot + 0.125 * bh * alpha_ddot)
 
 
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def _section_loads_unsteady(flow, sec, work, rho):
     half_rho = 0.5 * rho
     for s in range(sec.shape[1]):
