@@ -50,8 +50,15 @@ def direct_imports(name: str, package_dir: Path = PACKAGE_DIR) -> set[str]:
     """The package modules that module ``name`` imports anywhere in its source (module level and
     inside functions); ``from . import x`` counts as importing the module ``x``."""
     path = module_path(name, package_dir)
-    tree = ast.parse(path.read_text(), str(path))
-    is_package = path.name == "__init__.py"
+    return set(_imports_in(name, path.read_text(), str(path), str(package_dir)))
+
+
+@lru_cache(maxsize=4096)
+def _imports_in(name: str, source: str, filename: str, package_dir: str) -> frozenset:
+    """``direct_imports`` of one version of a module's source (parsed once per process)."""
+    tree = ast.parse(source, filename)
+    package_dir = Path(package_dir)
+    is_package = Path(filename).name == "__init__.py"
     found = set()
 
     def add(candidate: str) -> None:
@@ -74,7 +81,7 @@ def direct_imports(name: str, package_dir: Path = PACKAGE_DIR) -> set[str]:
     for mod in list(found):
         parts = mod.split(".")
         found.update(".".join(parts[:k]) for k in range(1, len(parts)))
-    return {m for m in found if module_path(m, package_dir).exists()}
+    return frozenset(m for m in found if module_path(m, package_dir).exists())
 
 
 def imported_closure(entries, package_dir: Path = PACKAGE_DIR) -> tuple[str, ...]:
