@@ -183,18 +183,29 @@ CONFIGURATIONS = [(hub, rotation, aero) for hub in ("articulated", "gimbal")
                   for rotation in ("clockwise", "counterclockwise") for aero in ("quasi-steady", "unsteady")]
 
 
+@pytest.fixture(scope="module")
+def identified():
+    """The configurations' identifications, each made once (the mirror check reads the clockwise one)."""
+    return {}
+
+
 @pytest.mark.parametrize("hub, rotation, aero", CONFIGURATIONS)
-def test_every_flapping_configuration_identifies_and_mirrors(articulated, gimbal, hub, rotation, aero):
+def test_every_flapping_configuration_identifies_and_mirrors(articulated, gimbal, identified, hub, rotation, aero):
     """Both hubs, both senses, both aerodynamic models, with precone and δ3: the identification passes
     its self-checks and the counterclockwise rotor is the mirror image of the clockwise one (Fy, Mz,
     ψ change sign: the cross-coupling derivatives flip)."""
     prop, settings = articulated if hub == "articulated" else gimbal
     prop = with_hub(prop, precone_rad=3 * DEG_TO_RAD, delta3_rad=15 * DEG_TO_RAD,
                     flap_damping_N_m_s_per_rad=20.0)
-    tm = identify(cases(replace(prop, rotation=rotation), settings, "rigid", aero))
+
+    def of(sense):
+        if (hub, sense, aero) not in identified:
+            identified[(hub, sense, aero)] = identify(cases(replace(prop, rotation=sense), settings, "rigid", aero))
+        return identified[(hub, sense, aero)]
+    tm = of(rotation)
     assert tm.linearity_error[0] < LINEARITY_LIMIT and tm.isotropy_error[0] < ISOTROPY_LIMIT
     if rotation == "counterclockwise":
-        cw = identify(cases(prop, settings, "rigid", aero)).derivatives()
+        cw = of("clockwise").derivatives()
         ccw = tm.derivatives()
         flips = {"y": -1, "z": 1, "m": 1, "n": -1}
         wrt = {"theta": 1, "q": 1, "psi": -1, "r": -1}

@@ -315,8 +315,17 @@ def test_two_processes_and_a_dask_cluster_give_identical_results(tiny_serial, tm
     distributed = pytest.importorskip("distributed")
     out1, serial = tiny_serial
     pool = run_tiny(tmp_path / "jobs2", jobs=2)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        dask = run_tiny(tmp_path / "dask", scheduler=cluster.scheduler_address)
+    # a LocalCluster's nannies set OMP_NUM_THREADS=1 (and the like) in this process's environment for
+    # their workers and leave them there: every later subprocess of the session would run on one BLAS
+    # thread (the wingtip notebook took 34 s instead of 17 s)
+    environment = dict(os.environ)
+    try:
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                      dashboard_address=None) as cluster:
+            dask = run_tiny(tmp_path / "dask", scheduler=cluster.scheduler_address)
+    finally:
+        os.environ.clear()
+        os.environ.update(environment)
     assert dask.statistics["workers"].startswith("Dask cluster") and pool.statistics["workers"] == "2 local processes"
     reference = _cached_H(out1)
     for table, out in ((pool, tmp_path / "jobs2"), (dask, tmp_path / "dask")):
