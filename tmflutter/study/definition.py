@@ -16,7 +16,6 @@ from ..conventions import BLADE_MODELS
 from ..inputs.settings import IdentificationSettings
 from ..inputs.variants import Variant, load_variants, variants_path
 from ..io.files import file_sha256
-from ..io.hdf5 import read_aircraft_model
 from ..io.shipped import locate
 
 # Operating points of the blade-parameter studies, as multiples of the reference airspeed.
@@ -174,6 +173,7 @@ class StudyInputs:
         """Read the propeller, its variants (default: ``variants.toml`` beside it), the pylon model
         and the aircraft model file; each may be a shipped model's name, and None is the shipped
         default (G5, the pylon of docs/theory.md#the-simplified-pylon-model, the generic twin turboprop)."""
+        from ..io.hdf5 import read_aircraft_model
         propeller_path = locate(propeller, "propeller")
         aircraft_path = locate(aircraft, "aircraft model")
         for what, path in (("propeller", propeller_path), ("aircraft model", aircraft_path)):

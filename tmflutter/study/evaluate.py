@@ -14,8 +14,6 @@ from functools import lru_cache
 import numpy as np
 
 from ..aircraft_model import AircraftModel
-from ..analysis.aircraft.flutter import aircraft_flutter, hub_whirl
-from ..analysis.pylon import find_f_stab
 from ..conventions import finite_or_none
 from ..derivatives import PITCH_DERIVATIVES
 from ..inputs.pylon import PylonModel
@@ -106,6 +104,8 @@ def evaluate_configuration(tm: TransferMatrix, pylon_model: PylonModel, aircraft
     """Derivatives and pylon vertex at the reference operating point, aircraft flutter over the
     identified airspeed range (none without an aircraft model: V_F is NaN); returns the result and
     the time of each stage [s]."""
+    from ..analysis.aircraft.flutter import aircraft_flutter
+    from ..analysis.pylon import find_f_stab
     t0 = time.perf_counter()
     d = tm.derivatives()
     t1 = time.perf_counter()
@@ -232,6 +232,7 @@ def evaluate_wingtip(tm: TransferMatrix, parameters: str, parameters_sha256: str
     """The aircraft built from ``parameters`` with the mount springs × ``scale`` and the rotor
     ``rotor`` (``rotor_properties`` items, the study's rpm), its p-k sweep over the identified
     airspeeds (every identified airspeed on the grid); returns the result and the stage times."""
+    from ..analysis.aircraft.flutter import aircraft_flutter, hub_whirl
     t0 = time.perf_counter()
     model = _wingtip_model(parameters, parameters_sha256, scale, rotor)
     V = tm.airspeed_m_s

@@ -9,7 +9,6 @@ from pathlib import Path
 
 from ..conventions import BLADE_MODELS, finite_or_none
 from ..derivatives import PITCH_DERIVATIVES
-from ..analysis.pylon import relative_change
 from .definition import Configuration, Study
 from .evaluate import ConfigurationResult
 from .outputs import Chart, ReportParts, csv_text, fmt
@@ -73,6 +72,7 @@ class SensitivityTable:
     @classmethod
     def from_results(cls, study: Study, results: dict, failures: dict, statistics: dict | None = None,
                      inputs=None):
+        from ..analysis.pylon import relative_change
         rows = []
         for config in study.configurations:
             res = results.get(config)
