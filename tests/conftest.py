@@ -54,3 +54,19 @@ def quick_study_dir(tmp_path_factory):
     proc = subprocess.run(cmd + ["sensitivity", "--study", "quick", "--jobs", "2", "--quiet", "-o", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=1800)
     return out, proc
+
+
+# The suite runs on every core (pytest-xdist: ``-n auto --dist loadgroup`` in pyproject.toml).  The
+# tests of a file stay on one worker, as do all the tests that read one of the session's expensive
+# runs — the README's quick study and the studies run on its cache, each study kind's reduced grid —
+# so that each runs once.
+SHARED_RUNS = {"quick_study_dir": "quick", "screening_runs": "quick", "wingtip_run": "wingtip", "flap_run": "flap",
+               "thrust_run": "thrust"}
+
+
+def pytest_collection_modifyitems(config, items):
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        group = next((g for fixture, g in SHARED_RUNS.items() if fixture in item.fixturenames), None)
+        item.add_marker(pytest.mark.xdist_group(group or item.nodeid.split("::")[0]))
