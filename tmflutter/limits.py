@@ -16,6 +16,12 @@ from .errors import InputError
 # inertial loads and the derivatives' normalization by q∞ = ½ρV² degenerates; the strip theory is
 # incompressible, so the airspeed stays below the speed of sound.
 AIRSPEED_M_S = (1.0, 400.0)
+# The largest Mach number the aerodynamics hold at: the strip theory's sections (their helical Mach
+# number: the blade tip's is the largest) and the aircraft's doublet lattice are subsonic models with
+# no transonic one; incompressible strip theory is already far outside its validity above 0.9 (a
+# warning there).
+MACH_LIMIT = 0.95
+MACH_WARNING = 0.9
 # 1 rpm to 100 000 rpm: the identification also needs one revolution per record (identify).
 ROTOR_SPEED_RAD_S = (2.0 * math.pi / 60.0, 1e5 * 2.0 * math.pi / 60.0)
 # 1 % of sea level (above 30 km) to four times sea level.

@@ -57,11 +57,14 @@ def run(args) -> int:
     from ..study.outputs import context_of, run_tally, warnings, write_outputs
     from ..study.registry import kind_named
     from ..study.run import plan_study, run_plan
-    if args.scheduler and args.jobs != 1:
+    from ..study.runners import check_scheduler
+    if args.scheduler is not None and args.jobs != 1:
         raise InputError("--jobs sets local processes; with --scheduler the cluster's workers run the tasks")
     kind = kind_named(args.study)
     study, inputs = kind.make(request_of(args, kind))
     plan = plan_study(study, inputs)
+    if args.scheduler is not None:  # every option checked before the directory is made
+        check_scheduler(args.scheduler)
     out = ensure_directory(args.output)
     aero = " and ".join(dict.fromkeys(t.case.aero_model for tasks in plan.tasks.values() for t in tasks))
     err(f"study {plan.study.name}: {len(plan.study.configurations)} configurations of {inputs.propeller.name} "

@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InputError
+from ..limits import MACH_LIMIT, MACH_WARNING
 from ..inputs.case import Case
 from ..inputs.propeller import Airfoil, Blade, Hub, OperatingPoint, Propeller
 from ..inputs.settings import IdentificationSettings
@@ -263,9 +264,13 @@ def check_operating_points(cases: Case | Sequence[Case]) -> list[str]:
         if prop.hub.flapping:  # the model's own checks (a flap spring the time step cannot hold) before any run
             compiled_model(prop, initial_collective(prop, op), case.blades, case.settings)
         tip_mach = math.hypot(op.airspeed_m_s, op.rotor_speed_rad_s * prop.radius_m) / op.speed_of_sound_m_s
-        if tip_mach > 0.9:
-            warnings.append(f"helical tip Mach number {tip_mach:.2f} at V = {op.airspeed_m_s:.4g} m/s, "
-                            f"{rad_s_to_rpm(op.rotor_speed_rad_s):.5g} rpm: incompressible strip theory is far "
+        where = (f"at V = {op.airspeed_m_s:.4g} m/s, {rad_s_to_rpm(op.rotor_speed_rad_s):.5g} rpm, speed of sound "
+                 f"{op.speed_of_sound_m_s:.4g} m/s")
+        if tip_mach > MACH_LIMIT:
+            raise InputError(f"the blade tip's helical Mach number is {tip_mach:.3g} {where}: beyond {MACH_LIMIT:g}, "
+                             "where the strip theory has no transonic model")
+        if tip_mach > MACH_WARNING:
+            warnings.append(f"helical tip Mach number {tip_mach:.2f} {where}: incompressible strip theory is far "
                             "outside its validity")
     return warnings
 

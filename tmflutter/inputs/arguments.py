@@ -96,30 +96,46 @@ def nacelle_scale(text: str) -> float:
     return value
 
 
+def items(text: str, what: str) -> list[str]:
+    """The comma-separated items of ``text``, each once: an empty item (``a,,b``, a trailing comma,
+    nothing at all) or a repeated one is refused (one line)."""
+    parts = [x.strip() for x in text.split(",")]
+    if not text.strip() or any(not x for x in parts):
+        raise argparse.ArgumentTypeError(f"{quoted(text)} is not a comma-separated list of {what}: an item is empty")
+    seen = set()
+    for x in parts:
+        if x in seen:
+            raise argparse.ArgumentTypeError(f"{quoted(text)} lists {quoted(x)} twice: each {what[:-1]} once")
+        seen.add(x)
+    return parts
+
+
 def number_list(check, what: str):
-    """A type: comma-separated numbers, each passed through ``check`` (one line if not)."""
+    """A type: comma-separated numbers, each once and each passed through ``check`` (one line if not)."""
     def parse(text: str) -> tuple:
-        try:
-            values = tuple(float(x) for x in text.split(",") if x.strip())
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
+        values = []
+        for x in items(text, "numbers"):
+            try:
+                values.append(float(x))
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{quoted(x)} in {quoted(text)} is not a number") from None
+        if len(set(values)) != len(values):
+            raise argparse.ArgumentTypeError(f"{quoted(text)} lists a number twice: each once")
         for v in values:
             if not check(v):
                 raise argparse.ArgumentTypeError(f"{what}, got {v:g}")
-        return values
+        return tuple(values)
     return parse
 
 
 def pairs(text: str) -> tuple:
     """``A:B,C:D`` → ((A, B), (C, D)); the names are checked against Table 1 by the study."""
     out = []
-    for item in (x.strip() for x in text.split(",") if x.strip()):
+    for item in items(text, "pairs"):
         parts = item.split(":")
-        if len(parts) != 2 or not all(parts):
+        if len(parts) != 2 or not all(p.strip() for p in parts):
             raise argparse.ArgumentTypeError(f"{quoted(item)} is not a pair NAME:NAME (e.g. sweep:GJ)")
         out.append((parts[0].strip(), parts[1].strip()))
-    if not out:
-        raise argparse.ArgumentTypeError("give at least one pair NAME:NAME")
     return tuple(out)
 
 
@@ -136,10 +152,7 @@ def parameter_range(text: str) -> tuple:
 
 
 def name_list(text: str) -> tuple:
-    names = tuple(x.strip() for x in text.split(",") if x.strip())
-    if not names:
-        raise argparse.ArgumentTypeError("give at least one parameter name")
-    return names
+    return tuple(items(text, "names"))
 
 
 def count(low: int, high: int, what: str):

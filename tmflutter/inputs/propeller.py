@@ -35,6 +35,10 @@ def _check_rpm(rotor_speed_rad_s: float, name: str) -> None:
         raise InputError(f"{name} must lie in [{rad_s_to_rpm(lo):g}, {rad_s_to_rpm(hi):g}] rpm, got {shown}")
 
 
+# how far a radial table's end station may lie inside the blade's end (rounding of a written radius) [m]
+RADIAL_TOLERANCE_M = 1e-6
+
+
 @dataclass(frozen=True)
 class Distribution:
     """A radial distribution X(r), piecewise linear between stations.
@@ -529,7 +533,11 @@ class Propeller:
         if self.radius_m <= self.blade.root_radius_m:
             raise InputError(f"propeller radius_m ({self.radius_m}) must exceed the blade root_radius_m "
                              f"({self.blade.root_radius_m})")
-        r = np.linspace(self.blade.root_radius_m, self.radius_m, 101)
+        self._check_tables_cover_the_blade()
+        # piecewise linear between stations: the extremes lie at the stations or the blade's ends
+        root, tip = self.blade.root_radius_m, self.radius_m
+        stations = [x for d in self._radial_tables().values() for x in d.r_m if root <= x <= tip]
+        r = np.union1d(np.linspace(root, tip, 101), stations)
         if np.any(self.blade.chord_m(r) < CHORD_M[0]):
             raise InputError(f"blade chord_m must be at least {CHORD_M[0]:g} m from the root to the tip")
         if np.any(self.blade.chord_m(r) > 0.5 * self.radius_m):
@@ -566,6 +574,25 @@ class Propeller:
         if self.hub.hinge_radius_m is not None and not self.hub.hinge_radius_m < self.blade.root_radius_m:
             raise InputError(f"hub hinge_radius_m ({self.hub.hinge_radius_m:g} m) must lie inside the blade root "
                              f"radius ({self.blade.root_radius_m:g} m): the flap hinge sits in the hub")
+
+    def _radial_tables(self) -> dict:
+        """The blade's radial tables by their field names."""
+        out = {"blade chord_m": self.blade.chord_m, "blade mass_per_length_kg_m": self.blade.mass_per_length_kg_m}
+        if self.blade.elastic is not None:
+            out.update({f"blade.elastic {n}": getattr(self.blade.elastic, n) for n in ("EI_oop_N_m2", "EI_ip_N_m2",
+                                                                                      "GJ_N_m2")})
+        return out
+
+    def _check_tables_cover_the_blade(self) -> None:
+        """Refuse a radial table that does not reach from the blade root to the tip: what lies beyond
+        its stations would be extrapolated from its end segments, a value nobody gave."""
+        root, tip = self.blade.root_radius_m, self.radius_m
+        for name, d in self._radial_tables().items():
+            first, last = d.r_m[0], d.r_m[-1]
+            if first > root + RADIAL_TOLERANCE_M or last < tip - RADIAL_TOLERANCE_M:
+                raise InputError(f"{name}: its stations cover {first:g}–{last:g} m, not the blade from the root "
+                                 f"({root:g} m) to the tip ({tip:g} m); tables are not extrapolated: give values at "
+                                 "both ends")
 
     @property
     def spin_sign(self) -> float:

@@ -80,7 +80,7 @@ class DaskRunner:
             from distributed import Client
         except ImportError:
             raise InputError("--scheduler needs Dask distributed: pip install 'tmflutter[dask]'") from None
-        _check_reachable(address)
+        check_scheduler(address)
         try:
             self.client = Client(address, timeout=10)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -114,6 +114,14 @@ class DaskRunner:
         self.client.close()
 
 
+def check_scheduler(address: str) -> None:
+    """Refuse a Dask scheduler address that is empty or that nothing listens on — before any work
+    or directory (a TCP address is tried at once; Dask's client would retry until its timeout)."""
+    if not address.strip():
+        raise InputError("--scheduler needs the address of a Dask scheduler (e.g. tcp://host:8786), got nothing")
+    _check_reachable(address)
+
+
 def _check_reachable(address: str) -> None:
     """Refuse at once a TCP scheduler address that nothing listens on (Dask's client would retry
     until its timeout)."""
@@ -136,7 +144,7 @@ def _single_blas_thread():
 
 def make_runner(jobs: int, scheduler: str | None):
     """A Dask runner for a scheduler address, else local processes for ``jobs`` > 1, else serial."""
-    if scheduler:
+    if scheduler is not None:
         return DaskRunner(scheduler)
     if jobs > 1:
         return ProcessRunner(jobs)

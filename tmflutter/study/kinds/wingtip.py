@@ -359,6 +359,11 @@ class WingtipKind:
         if inputs.aircraft_parameters is None:
             raise InputError("the wingtip study builds its aircraft from a parameter file (study.kinds.wingtip."
                              "wingtip_inputs)")
+        for config in study.configurations:  # an rpm the identification cannot take: refused before any work
+            try:
+                study.operating_points(inputs.propeller, rpm_fraction=config.point.rpm_fraction)
+            except InputError as exc:
+                raise InputError(f"rpm fraction {config.point.rpm_fraction:g}: {exc}") from None
         study = resolve_collectives(study, inputs)
         if study.plan is None:
             study = replace(study, plan=WingtipPlan(tuple(sorted(wingtip_rotor(inputs).items()))))
