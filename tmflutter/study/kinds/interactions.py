@@ -29,10 +29,11 @@ DEFAULT_PAIRS = {"elastic": (("sweep", "GJ"), ("CL0", "EI_oop"), ("CLa", "sweep"
                  "rigid": (("CLa", "sweep"), ("CL0", "CMa"))}
 MAX_LEVELS = 10
 MAX_GRID_POINTS = 400
-# the interaction and screening studies fly up to 1.5 × V_ref: the paper study's 1.2 leaves the
-# elastic blade's V_F (163 m/s nominal, 170 m/s the top) out of range for many combinations (the
-# quick settings keep the paper study's airspeeds)
-SCREENING_AIRSPEED_FACTORS = AIRSPEED_FACTORS + (1.5,)
+# the interaction and screening studies fly up to 1.4 × V_ref: the paper study's 1.2 leaves the
+# elastic blade's V_F (163 m/s nominal, 170 m/s the top) out of range for many combinations, and at
+# 1.5 × V_ref G5's blade tips run at Mach 0.97, beyond what the strip theory holds (limits.MACH_LIMIT;
+# 1.4: 0.94) (the quick settings keep the paper study's airspeeds)
+SCREENING_AIRSPEED_FACTORS = AIRSPEED_FACTORS + (1.4,)
 
 
 def _number(v: float) -> str:
