@@ -430,6 +430,122 @@ def test_command_line_options(space, argv):
 
 # ---- the long runs ----------------------------------------------------------------------------------
 
+# ---- what a file says against what it holds: one family per kind of silent acceptance ------------
+
+def refused_without_a_trace(argv, cwd, outputs=()):
+    """Exit 2, one line on stderr naming the problem, nothing on stdout, no output or directory made."""
+    code, out, err = run(argv, cwd)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and ": error: " in lines[0], (argv, code, err)
+    assert out == "" and not [p for p in outputs if Path(p).exists()], (argv, outputs)
+    assert not (Path(cwd) / "MUJOCO_LOG.TXT").exists()
+    event("refused")
+
+
+ELASTIC_TABLES = ("EI_oop_N_m2", "EI_ip_N_m2", "GJ_N_m2")
+
+
+@st.composite
+def bad_station(draw):
+    """G5 with a stiffness station of a value no blade has (zero, negative, beyond 1e11 N m²) at a
+    radius between two of the table's own stations — where a check of sampled radii does not look."""
+    data = tomllib.loads(G5.read_text())
+    name = draw(st.sampled_from(ELASTIC_TABLES))
+    table = data["blade"]["elastic"][name]
+    k = draw(st.integers(0, len(table["r_m"]) - 2))
+    a, b = table["r_m"][k], table["r_m"][k + 1]
+    r = draw(st.floats(a + 1e-4 * (b - a), b - 1e-4 * (b - a)))
+    value = draw(st.sampled_from([0.0, -5e4, -1.0, 2e11]))
+    table["r_m"].insert(k + 1, r)
+    table["values"].insert(k + 1, value)
+    return dumps(data)
+
+
+@st.composite
+def short_table(draw):
+    """G5 with a radial table that stops short of the blade root or tip by more than the tolerance:
+    its first or last stations dropped, or moved inwards."""
+    data = tomllib.loads(G5.read_text())
+    name = draw(st.sampled_from(ELASTIC_TABLES))
+    table = data["blade"]["elastic"][name]
+    end = draw(st.sampled_from(["root", "tip"]))
+    how = draw(st.sampled_from(["drop", "move"]))
+    if how == "drop":
+        k = draw(st.integers(1, len(table["r_m"]) - 2))
+        sl = slice(k, None) if end == "root" else slice(None, len(table["r_m"]) - k)
+        table["r_m"], table["values"] = table["r_m"][sl], table["values"][sl]
+    else:
+        shift = draw(st.floats(1e-5, 0.15))
+        i = 0 if end == "root" else -1
+        table["r_m"][i] += shift if end == "root" else -shift
+    return dumps(data)
+
+
+def _blade_refused(space, text):
+    folder = _example_dir(space)
+    (folder / "g5.toml").write_text(text)
+    refused_without_a_trace(["model", "g5.toml", "--blades", "elastic", "--collective-deg", "30", "--mjcf", "out.xml"],
+                            folder, [folder / "out.xml"])
+
+
+@fuzz(QUICK // 3)
+@given(text=bad_station())
+def test_a_bad_stiffness_station_is_refused(space, text):
+    _blade_refused(space, text)
+
+
+@fuzz(QUICK // 3)
+@given(text=short_table())
+def test_a_table_short_of_the_blade_is_refused(space, text):
+    _blade_refused(space, text)
+
+
+@fuzz(QUICK // 3)
+@given(a=st.floats(100.0, 303.0), v=st.floats(100.0, 200.0))
+def test_an_operating_point_beyond_the_mach_limit_is_refused(space, a, v):
+    """Speeds of sound and airspeeds that put G5's tip beyond helical Mach 0.95 (√(V² + 251.3²)/a):
+    identify refuses before any run."""
+    if math.hypot(v, 1600 * math.pi / 30 * 1.5) / a <= 0.951:
+        return
+    data = tomllib.loads(G5.read_text())
+    data["operating_point"].update(speed_of_sound_m_s=a, airspeed_m_s=v)
+    folder = _example_dir(space)
+    (folder / "g5.toml").write_text(dumps(data))
+    refused_without_a_trace(["identify", "g5.toml", "--quiet", "-o", "h.h5"], folder, [folder / "h.h5"])
+
+
+@st.composite
+def bad_list(draw, values):
+    """A comma-separated list with an empty item or an item twice."""
+    items = [draw(values) for _ in range(draw(st.integers(1, 4)))]
+    kind = draw(st.sampled_from(["empty", "twice", "nothing"]))
+    if kind == "nothing":
+        return draw(st.sampled_from(["", " ", ",", ",,"]))
+    if kind == "twice":
+        items.insert(draw(st.integers(0, len(items))), draw(st.sampled_from(items)))
+    else:
+        items.insert(draw(st.integers(0, len(items))), draw(st.sampled_from(["", " "])))
+    return ",".join(items)
+
+
+STUDY_LISTS = [("wingtip", "--nacelle-scales", st.sampled_from(["1", "0.5", "0.15", "0.05"])),
+               ("wingtip", "--rpm-fractions", st.sampled_from(["1", "0.9", "0.75", "0.5"])),
+               ("wingtip", "--collective-offsets", st.sampled_from(["-4", "0", "4", "8"])),
+               ("interactions", "--pairs", st.sampled_from(["CLa:sweep", "CL0:CMa", "sweep:GJ"])),
+               ("morris", "--parameters", st.sampled_from(["CLa", "CMa", "sweep", "CD0"]))]
+
+
+@fuzz(QUICK // 2)
+@given(data=st.data())
+def test_a_bad_study_option_list_starts_no_work(space, data):
+    """An empty item, an item twice or nothing at all in a study's list option: refused, and no
+    study directory made."""
+    study, option, values = data.draw(st.sampled_from(STUDY_LISTS))
+    folder = _example_dir(space)
+    refused_without_a_trace(["sensitivity", "--study", study, option, data.draw(bad_list(values)), "--quiet",
+                             "-o", "study"], folder, [folder / "study"])
+
+
 @pytest.mark.slow
 @fuzz(LONG)
 @given(mutation=toml_mutation(G5), blades=st.sampled_from(["rigid", "elastic"]))
