@@ -115,10 +115,15 @@ def test_bad_arguments_exit_non_zero(workdir):
     assert main(["--version"]) == 0
 
 
-def test_debug_shows_the_traceback(workdir):
-    from tmflutter.errors import InputError
-    with pytest.raises(InputError):
-        main(["--debug", "identify", str(workdir / "g5.toml"), "--variant", "nope", "-o", str(workdir / "H.h5")])
+def test_debug_shows_the_traceback(workdir, capsys):
+    """--debug prints the traceback, then the error's line; the exit status stays 2 (refused), not
+    the 1 of an uncaught exception, which means "written, self-check failed"."""
+    assert main(["--debug", "identify", str(workdir / "g5.toml"), "--variant", "nope", "-o",
+                 str(workdir / "H.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0] == "Traceback (most recent call last):" and "InputError" in err[-2]
+    assert err[-1] == "tmflutter: error: unknown variant 'nope'"
+    assert not (workdir / "H.h5").exists()
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -2,16 +2,18 @@
 ``run``, which parses, builds the inputs, calls the library and prints.
 
 Human output and progress go to stderr; ``--json`` prints one JSON object on stdout.  Errors exit
-non-zero with one clear line (a traceback only with ``--debug``).
+non-zero with one clear line (``--debug`` prints the traceback before it; the exit status stays
+that of the error: 2 refused, 3 internal).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 
 from .. import __version__
-from ..errors import TmflutterError
+from ..errors import TmflutterError, one_line
 from . import (aircraft, build_aircraft, derivatives, explain, export_model, export_nastran, identify, import_model,
                model, modes, pylon, sensitivity, timedomain)
 
@@ -23,7 +25,7 @@ class _Parser(argparse.ArgumentParser):
     """Argument errors as one line, like every other error."""
 
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,23 +51,24 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except TmflutterError as exc:
-        if args.debug:
-            raise
-        print(f"tmflutter: error: {exc}", file=sys.stderr)
-        return 2
+        return _refused(args, f"tmflutter: error: {exc}", 2)
     except KeyboardInterrupt:
         print("tmflutter: interrupted", file=sys.stderr)
         return 130
     except OSError as exc:  # a path the file system refuses (too long, no permission, …), or a full disk
-        if args.debug:
-            raise
         name = str(exc.filename or "")
         name = name if len(name) <= 60 else name[:57] + "..."
-        print(f"tmflutter: error: cannot use {name or 'a file'}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
+        return _refused(args, f"tmflutter: error: cannot use {name or 'a file'}: {exc.strerror or exc}", 2)
     except Exception as exc:  # an error the code did not foresee: still one line by default
-        if args.debug:
-            raise
-        print(f"tmflutter: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)",
-              file=sys.stderr)
-        return 3
+        return _refused(args, f"tmflutter: internal error: {type(exc).__name__}: {exc}"
+                        + ("" if args.debug else " (run with --debug for the traceback)"), 3)
+
+
+def _refused(args, line: str, status: int) -> int:
+    """The one line of an error on stderr (a user's text in it escaped, so that it stays one line),
+    after the traceback with ``--debug``; the exit status is the error's either way (1 means a
+    written result that failed a self-check, docs/cli.md#conventions)."""
+    if args.debug:
+        traceback.print_exc()
+    print(one_line(line), file=sys.stderr)
+    return status

@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, one_line
 from ..inputs import arguments
 
 
@@ -20,7 +20,8 @@ def err(*lines: str) -> None:
 
 
 def warn(*lines: str) -> None:
-    err(*(f"tmflutter: warning: {line}" for line in lines))
+    """One ``tmflutter: warning:`` line each (a user's text in it escaped, so that it stays one line)."""
+    err(*(one_line(f"tmflutter: warning: {line}") for line in lines))
 
 
 def json_text(out) -> str:

@@ -8,7 +8,7 @@ import math
 from contextlib import contextmanager
 from typing import Any
 
-from ..errors import InputError
+from ..errors import InputError, one_line, quoted
 
 MISSING = object()
 
@@ -27,7 +27,7 @@ class TomlTable:
 
     @property
     def where(self) -> str:
-        return f"[{'.'.join(self.path)}] of {self.source}" if self.path else self.source
+        return one_line(f"[{'.'.join(self.path)}] of {self.source}" if self.path else self.source)
 
     def _raw(self, key: str, default: Any) -> Any:
         self.used.add(key)
@@ -35,7 +35,7 @@ class TomlTable:
             return self.data[key]
         if default is MISSING:
             close = difflib.get_close_matches(key, [k for k in self.data if isinstance(k, str)], n=1)
-            hint = f" (found '{close[0]}': misspelled?)" if close else ""
+            hint = f" (found {quoted(close[0], 60)}: misspelled?)" if close else ""
             raise InputError(f"missing field '{key}' in {self.where}{hint}")
         return default
 
@@ -99,7 +99,7 @@ class TomlTable:
             key = unknown[0]
             close = difflib.get_close_matches(key, sorted(self.used), n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise InputError(f"unknown field '{key}' in {self.where}{hint}")
+            raise InputError(f"unknown field {quoted(key, 60)} in {self.where}{hint}")
 
 
 

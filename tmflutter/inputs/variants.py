@@ -6,7 +6,7 @@ import difflib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, quoted
 from ..io.files import read_toml
 from ..io.shipped import locate
 from .propeller import Propeller
@@ -135,7 +135,8 @@ def check_table1_name(name: str, blades: str | None = None) -> None:
         lower = {n.lower(): n for n in TABLE1_PARAMETERS}  # a wrong case is the likeliest slip
         close = difflib.get_close_matches(name.lower(), list(lower), n=1)
         hint = f" (did you mean '{lower[close[0]]}'?)" if close else ""
-        raise InputError(f"'{name}' is not a blade parameter of Table 1{hint}; use {', '.join(TABLE1_PARAMETERS)}")
+        raise InputError(f"{quoted(name)} is not a blade parameter of Table 1{hint}; use "
+                         f"{', '.join(TABLE1_PARAMETERS)}")
     if blades == "rigid" and name in ELASTIC_ONLY_PARAMETERS:
         raise InputError(f"{name} is a stiffness of elastic blades: drop it or use --blades elastic")
 
@@ -217,4 +218,4 @@ def find_variant(variants: dict[str, Variant], name: str) -> Variant:
         return variants[name]
     close = difflib.get_close_matches(name, sorted(variants), n=1)
     hint = f" (did you mean '{close[0]}'?)" if close else ""
-    raise InputError(f"unknown variant '{name}'{hint}")
+    raise InputError(f"unknown variant {quoted(name)}{hint}")

@@ -14,7 +14,7 @@ import tomllib
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, one_line
 
 
 @contextmanager
@@ -27,7 +27,7 @@ def atomic_path(path: str | Path, inputs=()):
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
     except OSError as exc:
-        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot write {one_line(path)}: {exc.strerror or exc}") from None
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -37,7 +37,7 @@ def atomic_path(path: str | Path, inputs=()):
         try:
             os.replace(tmp, path)
         except OSError as exc:
-            raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+            raise InputError(f"cannot write {one_line(path)}: {exc.strerror or exc}") from None
     except BaseException:
         try:
             os.unlink(tmp)
@@ -60,29 +60,31 @@ def check_writable(path: str | Path, inputs=()) -> None:
     if not str(path) or not path.name or path.name in (".", ".."):
         raise InputError(f"cannot write {str(path)!r}: not a file name")
     if len(os.fsencode(path.name)) > MAX_NAME_BYTES:
-        raise InputError(f"cannot write {path.name[:40]}…: the file name is longer than {MAX_NAME_BYTES} bytes")
+        raise InputError(f"cannot write {one_line(path.name[:40])}…: the file name is longer than {MAX_NAME_BYTES} "
+                         "bytes")
     try:
         path.is_symlink()
     except OSError as exc:
-        raise InputError(f"cannot write {str(path)[:60]}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot write {one_line(str(path)[:60])}: {exc.strerror or exc}") from None
     if path.is_symlink():
-        raise InputError(f"will not write {path}: it is a symbolic link (give the path of a regular file or a new one)")
+        raise InputError(f"will not write {one_line(path)}: it is a symbolic link (give the path of a regular file or "
+                         "a new one)")
     if path.exists() and not path.is_file():
         kind = "a directory" if path.is_dir() else "not a regular file (a FIFO, device or socket)"
-        raise InputError(f"will not write {path}: it is {kind}")
+        raise InputError(f"will not write {one_line(path)}: it is {kind}")
     for given in inputs:
         try:
             same = given is not None and path.exists() and Path(given).exists() and os.path.samefile(path, given)
         except OSError:  # an input path the file system refuses is no file this could be
             same = False
         if same:
-            raise InputError(f"will not write {path}: it is an input of this command")
+            raise InputError(f"will not write {one_line(path)}: it is an input of this command")
     if not folder.is_dir():
-        raise InputError(f"cannot write {path}: directory {folder} does not exist")
+        raise InputError(f"cannot write {one_line(path)}: directory {one_line(folder)} does not exist")
     if not os.access(folder, os.W_OK):
-        raise InputError(f"cannot write {path}: directory {folder} is not writable")
+        raise InputError(f"cannot write {one_line(path)}: directory {one_line(folder)} is not writable")
     if path.exists() and (not os.access(path, os.W_OK) or not path.stat().st_mode & 0o222):
-        raise InputError(f"will not write {path}: it is read-only")  # (even for root, who may)
+        raise InputError(f"will not write {one_line(path)}: it is read-only")  # (even for root, who may)
 
 
 def write_text(path: str | Path, text: str) -> None:
@@ -116,16 +118,17 @@ def check_readable(path: str | Path) -> Path:
     path = Path(path)
     try:
         if not path.exists():
-            raise InputError(f"file not found: {path}")
+            raise InputError(f"file not found: {one_line(path)}")
         if path.is_dir():
-            raise InputError(f"{path} is a directory, not a file")
+            raise InputError(f"{one_line(path)} is a directory, not a file")
         if not path.is_file():
-            raise InputError(f"{path} is not a regular file (a FIFO, device or socket)")
+            raise InputError(f"{one_line(path)} is not a regular file (a FIFO, device or socket)")
         size = path.stat().st_size
     except OSError as exc:
-        raise InputError(f"cannot read {str(path)[:60]}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot read {one_line(str(path)[:60])}: {exc.strerror or exc}") from None
     if size > MAX_INPUT_BYTES:
-        raise InputError(f"{path} holds {size} bytes: not an input file of tmflutter (at most {MAX_INPUT_BYTES})")
+        raise InputError(f"{one_line(path)} holds {size} bytes: not an input file of tmflutter (at most "
+                         f"{MAX_INPUT_BYTES})")
     return path
 
 
@@ -135,13 +138,13 @@ def read_text(path: str | Path) -> str:
     try:
         return path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise InputError(f"file not found: {path}") from None
+        raise InputError(f"file not found: {one_line(path)}") from None
     except IsADirectoryError:
-        raise InputError(f"{path} is a directory, not a text file") from None
+        raise InputError(f"{one_line(path)} is a directory, not a text file") from None
     except UnicodeDecodeError:
-        raise InputError(f"{path} is not a text file") from None
+        raise InputError(f"{one_line(path)} is not a text file") from None
     except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot read {one_line(path)}: {exc.strerror or exc}") from None
 
 
 def read_toml(path: str | Path) -> dict:
@@ -150,13 +153,13 @@ def read_toml(path: str | Path) -> dict:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path} is not valid TOML: {exc}") from None
+        raise InputError(f"{one_line(path)} is not valid TOML: {exc}") from None
     except RecursionError:
-        raise InputError(f"{path} nests its arrays or tables too deeply") from None
+        raise InputError(f"{one_line(path)} nests its arrays or tables too deeply") from None
     except ValueError as exc:  # e.g. an integer of more digits than Python converts
         reason = "it holds an integer of more than 4300 digits" if "digits" in str(exc) else \
             " ".join(str(exc).split())[:200]
-        raise InputError(f"{path} is not valid TOML: {reason}") from None
+        raise InputError(f"{one_line(path)} is not valid TOML: {reason}") from None
 
 
 def ensure_directory(path: str | Path) -> Path:
@@ -165,11 +168,11 @@ def ensure_directory(path: str | Path) -> Path:
     try:
         path.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
-        raise InputError(f"cannot use {path} as a directory: a file is in the way") from None
+        raise InputError(f"cannot use {one_line(path)} as a directory: a file is in the way") from None
     except OSError as exc:
-        raise InputError(f"cannot create directory {path}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot create directory {one_line(path)}: {exc.strerror or exc}") from None
     if not os.access(path, os.W_OK):
-        raise InputError(f"directory {path} is not writable")
+        raise InputError(f"directory {one_line(path)} is not writable")
     return path
 
 
@@ -191,7 +194,7 @@ def write_json(path: str | Path, data) -> None:
     try:
         text = json.dumps(data, indent=1, sort_keys=True, allow_nan=False)
     except ValueError:
-        raise InputError(f"will not write {path}: the data hold a non-finite number") from None
+        raise InputError(f"will not write {one_line(path)}: the data hold a non-finite number") from None
     write_text(path, text + "\n")
 
 
@@ -203,7 +206,7 @@ def file_sha256(path: str | Path) -> str:
             for block in iter(lambda: f.read(1 << 20), b""):
                 h.update(block)
     except OSError as exc:
-        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot read {one_line(path)}: {exc.strerror or exc}") from None
     return h.hexdigest()
 
 
@@ -220,12 +223,12 @@ def directory_lock(folder: str | Path):
     try:
         handle = open(path, "a")
     except OSError as exc:
-        raise InputError(f"cannot lock {folder}: {exc.strerror or exc}") from None
+        raise InputError(f"cannot lock {one_line(folder)}: {exc.strerror or exc}") from None
     try:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            raise InputError(f"another tmflutter study is running in {folder}: wait for it or use another "
+            raise InputError(f"another tmflutter study is running in {one_line(folder)}: wait for it or use another "
                              "directory") from None
         yield
     finally:

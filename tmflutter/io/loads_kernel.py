@@ -10,7 +10,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..errors import FileFormatError
+from ..errors import FileFormatError, one_line
 from .files import check_readable
 
 MASS_FIELDS = ("Mhh", "Khh", "Dhh", "PHIjh", "PHIlh", "PHIh_strc")
@@ -38,12 +38,13 @@ def _array(node, where: str) -> np.ndarray:
 
 def _key(group, wanted: str | None, what: str, path) -> str:
     keys = sorted(group.keys())
+    listed = one_line(", ".join(keys))  # (the file's own names: one line whatever they hold)
     if wanted is None:
         if len(keys) != 1:
-            raise FileFormatError(f"{path.name} holds {len(keys)} {what} cases ({', '.join(keys)}): name one")
+            raise FileFormatError(f"{path.name} holds {len(keys)} {what} cases ({listed}): name one")
         return keys[0]
     if wanted not in keys:
-        raise FileFormatError(f"{what} case {wanted!r} is not in {path.name} (it holds {', '.join(keys)})")
+        raise FileFormatError(f"{what} case {wanted!r} is not in {path.name} (it holds {listed})")
     return wanted
 
 
@@ -67,13 +68,14 @@ def read_loads_kernel_model(path: str | Path, mass: str | None = None, aero: str
         for name in MASS_FIELDS:
             node = f["mass"][mkey].get(name)
             if node is None:
-                raise FileFormatError(f"/mass/{mkey}/{name} is missing from {path.name}")
-            out[name] = _array(node, f"/mass/{mkey}/{name}")
+                raise FileFormatError(f"/mass/{one_line(mkey)}/{name} is missing from {path.name}")
+            out[name] = _array(node, f"/mass/{one_line(mkey)}/{name}")
         for name in ("Qjj_unsteady", "k_red"):
             node = f["aero"][akey].get(name)
             if node is None:
-                raise FileFormatError(f"/aero/{akey}/{name} is missing from {path.name} (unsteady AICs are needed)")
-            out[name] = _array(node, f"/aero/{akey}/{name}")
+                raise FileFormatError(f"/aero/{one_line(akey)}/{name} is missing from {path.name} (unsteady AICs are "
+                                      "needed)")
+            out[name] = _array(node, f"/aero/{one_line(akey)}/{name}")
         for name in ("Nmat", "Amat", "Rmat"):
             node = f["aerogrid"].get(name)
             if node is None:

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..conventions import nastran_g
+from ..errors import InputError
 from ..units import SEA_LEVEL_DENSITY_KG_M3
 from .files import write_text
 
@@ -97,9 +98,28 @@ def dmig_cards(name: str, matrix: np.ndarray, grid: int) -> list[str]:
     return cards
 
 
+# The CORD2R's points A (origin), B = A + e_z and C = A + e_x are printed to 10 significant digits
+# (1P,E16.9): a coordinate up to 1e4 [m] keeps the unit offsets to 1e-5 m, so the axes Nastran builds from
+# the printed points are the intended ones to about 1e-5; beyond it they blur (at 1e9 the points coincide).
+MAX_ORIGIN_M = 1e4
+
+
+def check_origin(origin) -> None:
+    """Refuse a hub origin [m] that is not three finite numbers within ``MAX_ORIGIN_M`` of the basic
+    origin (its CORD2R points could not be told apart in the card's digits)."""
+    o = np.asarray(origin, float)
+    if o.shape != (3,) or not np.all(np.isfinite(o)):
+        raise InputError("--origin must be three finite numbers X Y Z [m]")
+    if np.max(np.abs(o)) > MAX_ORIGIN_M:
+        shown = " ".join(f"{x:g}" for x in o)
+        raise InputError(f"--origin {shown}: each coordinate must lie within ±{MAX_ORIGIN_M:g} m (the CORD2R's "
+                         "points, printed to 10 digits, would not resolve its unit axes)")
+
+
 def cord2r_card(cid: int, origin, axes) -> list[str]:
     """CORD2R ``cid`` in the basic system: origin A, a point B on its z axis, a point C in its
-    x–z plane (``axes`` rows: its x, y, z unit vectors in basic)."""
+    x–z plane (``axes`` rows: its x, y, z unit vectors in basic); ``origin`` as ``check_origin``."""
+    check_origin(origin)
     o = np.asarray(origin, float)
     ax = np.asarray(axes, float)
     a, b, c = o, o + ax[2], o + ax[0]
@@ -145,7 +165,7 @@ def transfer_matrix_bulk_data(tm, grid: int, coord: int, origin=(0.0, 0.0, 0.0),
     ``grid`` (``propeller_bulk_data``), one K2PP/B2PP pair per airspeed, the spinning rotor's
     gyroscopic coupling added if ``gyroscopic``; returns (lines, derivatives)."""
     from ..conventions import angular_momentum
-    from ..errors import InputError
+    check_origin(origin)
     if len(tm.airspeed_m_s) > 99:
         raise InputError("the DMIG names KPk/BPk allow at most 99 airspeeds")
     d = tm.derivatives()
