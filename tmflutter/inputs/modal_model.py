@@ -5,7 +5,7 @@ the unit system — read from a small TOML file beside the matrices.
 ```toml
 [model]
 name = "my_aircraft"
-units = "SI"                 # SI | mm-t-s | in-slinch-s: the unit system of every matrix and length
+units = "SI"                 # required: SI | mm-t-s | in-slinch-s, the unit system of every matrix and length
 
 [matrices]                   # OUTPUT4 (ASCII or binary), paths relative to this file
 file = "model.op4"
@@ -24,13 +24,13 @@ matrix = "PHIH"              # an OUTPUT4 matrix (file = … optional, default [
 # csv = "shapes.csv"         # a CSV: grid, component (1–6), then one column per mode
 grids = [101, 102]           # the grids of the matrix rows, in order (with matrix)
 
-[[hub]]
+[[hub]]                      # one to eight, each at its own grid
 name = "hub_right"
 grid = 101
 axes = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]  # rows: hub x, y, z in model axes
 
 [rotor]
-propeller = "g5"             # the spin of every hub's rotor (its mass and inertia are in the model)
+propeller = "g5"             # required: the spin of every hub's rotor (its mass and inertia are in the model)
 rotation = "clockwise"       # optional, default the propeller's
 
 [modes]
@@ -38,7 +38,7 @@ labels = ["rigid 1", …]      # optional
 modal_damping_ratio = 0.01   # without a damping matrix
 ```
 
-A Loads Kernel model file instead of OUTPUT4 (SI; no [matrices] and no [shapes]: the file holds
+A Loads Kernel model file instead of OUTPUT4 (``units = "SI"``; no [matrices] and no [shapes]: the file holds
 Mhh, Khh, Dhh, the unsteady AICs with their reduced frequencies and reference chord, and the mode
 shapes PHIh_strc at its structural grid, where the hubs' grids are looked up):
 
@@ -62,7 +62,7 @@ from pathlib import Path
 import numpy as np
 
 from ..conventions import ROTATIONS
-from ..errors import InputError
+from ..errors import InputError, quoted
 from ..io.files import read_toml
 from ..units import UNIT_SYSTEMS
 from .toml import TomlTable
@@ -89,6 +89,8 @@ class HubSpec:
     axes: np.ndarray
 
     def __post_init__(self):
+        if not (isinstance(self.name, str) and self.name.isprintable() and 0 < len(self.name) <= 64):
+            raise InputError(f"hub name {quoted(str(self.name))} must be one line of text, 1–64 characters")
         C = np.asarray(self.axes, float)
         if C.shape != (3, 3) or not np.all(np.isfinite(C)):
             raise InputError(f"hub {self.name}: axes must be a 3 × 3 matrix of numbers")
@@ -159,9 +161,12 @@ class ModalModelSpec:
         name = m.string("name")
         if not (name.isprintable() and 0 < len(name) <= 200):
             raise InputError(f"field 'name' in {m.where} must be one line of text")
-        units = m.string("units", "SI")
+        if "units" not in m.data:  # no default: a mm-t-s model read as SI would be off by 10³–10⁹
+            raise InputError(f"{m.where} needs units = \"SI\", \"mm-t-s\" or \"in-slinch-s\": the unit system of "
+                             "every matrix and length of the model (there is no default)")
+        units = m.string("units")
         if units not in UNIT_SYSTEMS:
-            raise InputError(f"unknown unit system {units!r} in {m.where}; use {', '.join(UNIT_SYSTEMS)}")
+            raise InputError(f"unknown unit system {quoted(units)} in {m.where}; use {', '.join(UNIT_SYSTEMS)}")
         m.finish()
         lk = top.optional_table("loads_kernel")
         if lk is not None:
@@ -240,8 +245,16 @@ class ModalModelSpec:
             h.finish()
         if len({h.name for h in hubs}) != len(hubs):
             raise InputError(f"{source}: two hubs share a name")
+        for i, hub in enumerate(hubs):
+            twin = next((other for other in hubs[:i] if other.grid == hub.grid), None)
+            if twin is not None:
+                raise InputError(f"{source}: hubs {twin.name} and {hub.name} are both at grid {hub.grid}: each hub is "
+                                 "a grid of its own (its rotor's spin is added there)")
         r = top.table("rotor")
-        propeller = r.string("propeller", "g5")
+        if "propeller" not in r.data:  # no default: the spin σ I_x Ω of another rotor would pass unnoticed
+            raise InputError(f"{r.where} needs propeller = \"g5\" (a shipped propeller's name, or the path of a "
+                             "propeller TOML file): the rotor whose spin every hub carries (there is no default)")
+        propeller = r.string("propeller")
         rotation = _optional(r, "rotation", "string")
         if rotation is not None and rotation not in ROTATIONS:
             raise InputError(f"field 'rotation' in {r.where} must be one of {', '.join(ROTATIONS)}")

@@ -13,7 +13,8 @@ single); column records as ``3I8`` and the values in that format, a word being o
 Fortran sequential records (a 4-byte length before and after each), the header one record of six
 4-byte words, each column one record of ICOL, IROW, NW and NW 4-byte words (a double takes two);
 byte order read from the header record's length (24). Sparse (string or BIGMAT) columns, whose IROW
-is 0 or NROW negative, are refused with the option that writes dense ones.
+is 0 or NROW negative, are refused with the option that writes dense ones; so are a form code that is
+none of ``FORMS`` and a column given twice (the file would not say which of the two holds the values).
 """
 
 from __future__ import annotations
@@ -41,7 +42,10 @@ def _fail(path, what: str):
     raise FileFormatError(f"{path}: not a readable OUTPUT4 file: {what}")
 
 
-def _matrix_shape(path, name: str, ncol: int, nrow: int, ntype: int) -> None:
+def _matrix_shape(path, name: str, ncol: int, nrow: int, form: int, ntype: int) -> None:
+    if form not in FORMS:
+        known = ", ".join(f"{code} {what}" for code, what in FORMS.items())
+        _fail(path, f"matrix {name!r} has form {form}, none of the forms tmflutter reads ({known})")
     if ntype not in TYPES:
         _fail(path, f"matrix {name!r} has type {ntype} (1–4 are real/complex single/double)")
     if nrow == 0 or ncol <= 0:
@@ -52,12 +56,18 @@ def _matrix_shape(path, name: str, ncol: int, nrow: int, ntype: int) -> None:
         _fail(path, f"matrix {name!r} has {ncol} × {nrow} entries, more than {MAX_ENTRIES:g}")
 
 
-def _place(path, name: str, A: np.ndarray, icol: int, irow: int, values: np.ndarray, is_complex: bool) -> None:
+def _place(path, name: str, A: np.ndarray, icol: int, irow: int, values: np.ndarray, is_complex: bool,
+           placed: set) -> None:
+    """Column ``icol`` of ``A`` from row ``irow`` on; ``placed`` holds the columns given so far (a
+    dense column comes once: a second record of it would silently replace the first)."""
     ncol, nrow = A.shape[1], A.shape[0]
     if irow == 0:
         _fail(path, f"matrix {name!r} has sparse (string) columns: {DENSE_HINT}")
     if not (1 <= icol <= ncol) or irow < 1:
         _fail(path, f"matrix {name!r}: column record {icol}, row {irow} outside its {nrow} × {ncol}")
+    if icol in placed:
+        _fail(path, f"matrix {name!r}: column {icol} is given twice (which one holds its values?)")
+    placed.add(icol)
     if is_complex:
         if len(values) % 2:
             _fail(path, f"matrix {name!r}, column {icol}: an odd number of words for complex values")
@@ -119,9 +129,9 @@ def _read_binary(path, data: bytes) -> dict[str, np.ndarray]:
             _fail(path, "a matrix header is not 24 bytes")
         ncol, nrow, form, ntype = struct.unpack(e + "4i", head[:16])
         name = head[16:24].decode("ascii", "replace").strip()
-        _matrix_shape(path, name, ncol, nrow, ntype)
+        _matrix_shape(path, name, ncol, nrow, form, ntype)
         size, is_complex = TYPES[ntype]
-        A = _new_matrix(nrow, ncol, is_complex)
+        A, placed = _new_matrix(nrow, ncol, is_complex), set()
         while True:
             rec = records.next()
             if len(rec) < 12:
@@ -135,7 +145,7 @@ def _read_binary(path, data: bytes) -> dict[str, np.ndarray]:
             if (4 * nw) % size:
                 _fail(path, f"matrix {name!r}, column {icol}: {nw} words do not hold whole values")
             values = np.frombuffer(body, dtype=(e + ("f4" if size == 4 else "f8"))).astype(float)
-            _place(path, name, A, icol, irow, values, is_complex)
+            _place(path, name, A, icol, irow, values, is_complex, placed)
         _store(path, out, name, form, A)
     if not out:
         _fail(path, "no matrix in it")
@@ -191,9 +201,9 @@ def _read_ascii(path, text: str) -> dict[str, np.ndarray]:
         per_line, width = int(match.group(1)), int(match.group(2))
         if not (1 <= per_line <= 20 and 8 <= width <= 40):
             _fail(path, f"matrix {name!r}: value format {match.group(0)!r} out of range")
-        _matrix_shape(path, name, ncol, nrow, ntype)
+        _matrix_shape(path, name, ncol, nrow, form, ntype)
         _, is_complex = TYPES[ntype]
-        A = _new_matrix(nrow, ncol, is_complex)
+        A, placed = _new_matrix(nrow, ncol, is_complex), set()
         i += 1
         while True:
             if i >= len(lines):
@@ -216,7 +226,7 @@ def _read_ascii(path, text: str) -> dict[str, np.ndarray]:
             i += n_lines
             if icol == ncol + 1:
                 break
-            _place(path, name, A, icol, irow, np.array(values, float), is_complex)
+            _place(path, name, A, icol, irow, np.array(values, float), is_complex, placed)
         _store(path, out, name, form, A)
     if not out:
         _fail(path, "no matrix in it")

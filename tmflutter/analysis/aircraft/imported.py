@@ -25,6 +25,11 @@ from ...io.output4 import read_output4
 from .build import gyroscopic_matrix
 
 DIAGONAL_TOLERANCE = 1e-12
+# Q_hh at k = 0 is the steady aerodynamics: real.  An imaginary part above this share of the block's
+# largest entry is more than the rounding of a complex solver's steady solution (1e-16 in double, 1e-7 in
+# single precision): a damping part where there can be none, a block or table out of order.  Below it, it
+# is rounding, and dropped.
+STEADY_IMAGINARY_TOLERANCE = 1e-6
 
 
 def _matrix(mats: dict, name: str, file) -> np.ndarray:
@@ -42,6 +47,21 @@ def _real_square(A: np.ndarray, name: str, n: int | None) -> np.ndarray:
         want = f"{n} × {n}" if n is not None else "square"
         raise InputError(f"matrix {name} is {A.shape[0]} × {A.shape[1]}, the sizes disagree (need {want})")
     return np.asarray(A, float)
+
+
+def _steady_block_real(Q: np.ndarray, k: np.ndarray, what: str) -> np.ndarray:
+    """Q (n_k, n, n) with its k = 0 block made real, or an ``InputError`` naming ``what`` if that block
+    has an imaginary part (``STEADY_IMAGINARY_TOLERANCE``)."""
+    if len(k) == 0 or k[0] != 0.0:
+        return Q  # (refused by the aircraft model: the table must start at k = 0)
+    largest, imaginary = np.max(np.abs(Q[0]), initial=0.0), np.max(np.abs(Q[0].imag), initial=0.0)
+    if imaginary > STEADY_IMAGINARY_TOLERANCE * largest:
+        raise InputError(f"{what}: Q_hh at k = 0 has an imaginary part ({imaginary / largest:.2g} of its largest "
+                         "entry): a reduced frequency 0 is steady and has no damping part (check the matrix and the "
+                         "order of the reduced frequencies)")
+    Q = Q.copy()
+    Q[0] = Q[0].real
+    return Q
 
 
 def _is_diagonal(A: np.ndarray) -> bool:
@@ -103,8 +123,8 @@ def _from_output4(spec: ModalModelSpec):
     # pressure in length³, translations of the shapes in length
     scale = mass * L**2
     grids = {g: np.vstack([rows[:3] * L, rows[3:]]) for g, rows in _hub_rows(spec, n).items()}
-    return (M * scale, K * scale, None if D is None else D * scale,
-            Q.reshape(n, len(k), n).transpose(1, 0, 2) * L**3, k, spec.reference_chord * L, grids)
+    Q = _steady_block_real(Q.reshape(n, len(k), n).transpose(1, 0, 2), k, f"matrix {spec.aerodynamics}")
+    return (M * scale, K * scale, None if D is None else D * scale, Q * L**3, k, spec.reference_chord * L, grids)
 
 
 def _from_loads_kernel(spec: ModalModelSpec):
@@ -131,6 +151,7 @@ def _from_loads_kernel(spec: ModalModelSpec):
     D1, D2 = N @ R @ PHIjh, -N @ PHIjh
     force = PHIlh.T @ N.T @ A
     Q = np.array([force @ Qk @ (D1 + 1j * kk / (0.5 * c) * D2) for Qk, kk in zip(Qjj, k)])
+    Q = _steady_block_real(Q, k, f"{spec.matrices_file.name}, aerodynamic case {lk['aero_key']!r}")
     phi = np.asarray(lk["PHIh_strc"], float)
     ids, sets = np.asarray(lk["ID"]).ravel().astype(int), np.asarray(lk["set"]).astype(int)
     if phi.shape[0] != n or sets.shape != (len(ids), 6) or sets.max(initial=0) >= phi.shape[1]:
