@@ -7,7 +7,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..inputs import arguments
-from .common import analysable, check_output, check_plot_path, err, finish, warn
+from .common import analysable, check_outputs, check_plot_path, err, finish, json_text, warn
 
 NAME = "aircraft"
 
@@ -35,6 +35,7 @@ def run(args) -> int:
     from ..io.hdf5 import read_aircraft_model
     if args.plot:
         check_plot_path(args.plot, args)
+    check_outputs(args, ("--plot", args.plot), ("--f06", args.f06))
     if args.file is None and not args.no_propeller:
         raise InputError("give the transfer-matrix file of the propeller, or --no-propeller for the bare aircraft")
     model = read_aircraft_model(args.model)
@@ -45,16 +46,17 @@ def run(args) -> int:
         speeds = np.arange(tm.airspeed_m_s.min(), tm.airspeed_m_s.max() + 1e-9, 1.0)
     else:
         raise InputError("--no-propeller needs --speeds START:STOP:STEP")
-    if args.f06:
-        check_output(args.f06, args)
     result = aircraft_flutter(model, speeds, tm, allow_extrapolation=args.allow_extrapolation)
     warn(*result.warnings(model))
+    out = result.to_dict(args.damping)
+    if args.json:
+        json_text(out)  # a JSON that would be refused is refused before the f06 is written
     if args.f06:
         from ..io.nastran import flutter_summary_points, write_flutter_summary
         density = float(tm.density_kg_m3[0]) if tm is not None else None
         points = flutter_summary_points(result.sweep, model.mach, model.reference_chord_m, density)
         write_flutter_summary(args.f06, points, f"{model.name} with {result.propeller or 'no propellers'}")
-    finish(args, result.to_dict(args.damping), (lambda: result.plot(damping=args.damping)) if args.plot else None)
+    finish(args, out, (lambda: result.plot(damping=args.damping)) if args.plot else None)
     early = result.start_warning()
     if early:  # (after the files: it is the reason for exit status 1)
         warn(early)

@@ -67,7 +67,8 @@ def input_paths(args) -> list:
             out.append(variants_path(args.propeller, getattr(args, "variants", None)))
         except InputError:
             pass
-    named = list(INPUT_ARGUMENTS) + [("model", "aircraft model" if args.command == "aircraft" else "pylon")]
+    named = list(INPUT_ARGUMENTS) + [("model", "aircraft model" if args.command in ("aircraft", "export-model")
+                                      else "pylon")]
     for name, kind in named:
         value = getattr(args, name, None)
         for given in value if isinstance(value, list) else [value]:
@@ -84,6 +85,19 @@ def check_output(path, args) -> None:
     """Refuse an output path that is an input of the command line, a link, a directory …"""
     from ..io.files import check_writable
     check_writable(path, input_paths(args))
+
+
+def check_outputs(args, *named) -> None:
+    """Every output of a command line, ``(option, path)`` pairs (a None path: not asked for): each
+    as ``check_output``, and no two of them one file (the later write would replace the earlier)."""
+    from ..io.files import same_file
+    given = [(option, path) for option, path in named if path]
+    for option, path in given:
+        check_output(path, args)
+    for i, (option, path) in enumerate(given):
+        for other, other_path in given[:i]:
+            if same_file(path, other_path):
+                raise InputError(f"{other} and {option} name one file, {path}: give each output its own")
 
 
 def check_plot_path(path: str, args) -> None:

@@ -14,7 +14,7 @@ import tomllib
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import InputError, one_line
+from ..errors import InputError, one_line, quoted
 
 
 @contextmanager
@@ -85,6 +85,79 @@ def check_writable(path: str | Path, inputs=()) -> None:
         raise InputError(f"cannot write {one_line(path)}: directory {one_line(folder)} is not writable")
     if path.exists() and (not os.access(path, os.W_OK) or not path.stat().st_mode & 0o222):
         raise InputError(f"will not write {one_line(path)}: it is read-only")  # (even for root, who may)
+
+
+def same_file(a: str | Path, b: str | Path) -> bool:
+    """Whether two paths name one file: the same path once links and ``..`` are resolved, or (both
+    existing) the same inode — a hard link too."""
+    try:
+        if os.path.realpath(a) == os.path.realpath(b):
+            return True
+        return os.path.exists(a) and os.path.exists(b) and os.path.samefile(a, b)
+    except (OSError, ValueError):  # a path the file system refuses is checked, and refused, on its own
+        return False
+
+
+def check_plain_name(name: str, what: str) -> None:
+    """Refuse an output name that would not stay a visible file in the output directory: empty, not
+    one line of printable text, holding a path separator or ``..``, or starting with a dot (hidden)."""
+    separators = {"/", "\\", os.sep} | ({os.altsep} if os.altsep else set())
+    reason = ("is empty" if not name
+              else "holds a character that is not printable (a newline, a tab …)" if not name.isprintable()
+              else "holds a path separator ('/' or '\\')" if any(s in name for s in separators)
+              else "holds '..'" if ".." in name
+              else "starts with a dot (a hidden file)" if name.startswith(".")
+              else f"is longer than {MAX_NAME_BYTES - 8} bytes" if len(os.fsencode(name)) > MAX_NAME_BYTES - 8
+              else None)
+    if reason:
+        raise InputError(f"{what} {quoted(name)} {reason}: give a plain file name (its files are written into the "
+                         "output directory)")
+
+
+def check_directory(path: str | Path) -> None:
+    """Refuse, before any work, an output directory that cannot be used: an existing path that is
+    not a directory or not writable, or a new one whose nearest existing parent is not a writable
+    directory (``created_directory`` makes it)."""
+    path = Path(path)
+    if not str(path):
+        raise InputError("no output directory given")
+    try:
+        if path.exists():
+            if not path.is_dir():
+                raise InputError(f"cannot use {one_line(path)} as a directory: a file is in the way")
+            if not os.access(path, os.W_OK):
+                raise InputError(f"directory {one_line(path)} is not writable")
+            return
+        parent = path.absolute().parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+    except OSError as exc:
+        raise InputError(f"cannot use {one_line(str(path)[:60])} as a directory: {exc.strerror or exc}") from None
+    if not parent.is_dir():
+        raise InputError(f"cannot create directory {one_line(path)}: {one_line(parent)} is not a directory")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"cannot create directory {one_line(path)}: {one_line(parent)} is not writable")
+
+
+@contextmanager
+def created_directory(path: str | Path):
+    """``ensure_directory(path)`` for the body; if the body fails, the directories this call created
+    are removed again (they hold only what the body wrote, which its atomic writes have removed)."""
+    path = Path(path)
+    new, p = [], path.absolute()
+    while not p.exists() and not p.is_symlink() and p != p.parent:
+        new.append(p)
+        p = p.parent
+    out = ensure_directory(path)
+    try:
+        yield out
+    except BaseException:
+        for folder in new:  # the deepest first; one that is not empty stays, and so do its parents
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+        raise
 
 
 def write_text(path: str | Path, text: str) -> None:
