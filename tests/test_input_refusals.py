@@ -119,3 +119,24 @@ def test_screening_option_lists_are_strict(tmp_path, capsys, argv, message):
     out = tmp_path / "study"
     refused(capsys, ["sensitivity", *argv, "-o", out], message)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("speeds, message", [
+    ("0:500:50", "the sweep reaches 0 m/s"),        # no free stream: below the airspeed limit
+    ("100:500:50", "the sweep reaches 450 m/s"),    # beyond the airspeed limit
+    ("100:310:10", "the sweep reaches Mach 0.911"),  # 310 m/s / 340.3 m/s: past the doublet lattice's limit
+])
+def test_a_sweep_beyond_the_airspeed_and_mach_limits_is_refused(tmp_path, capsys, speeds, message):
+    """The p-k sweep a user asks for stays where the aerodynamics hold, with or without H
+    extrapolated in airspeed: the doublet lattice is subsonic (Mach 0.9 at sea level: 306.3 m/s)."""
+    from tmflutter.analysis.aircraft.flutter import check_sweep_speeds
+    from tmflutter.limits import DOUBLET_LATTICE_MACH
+    from tmflutter.units import SEA_LEVEL_SPEED_OF_SOUND_M_S
+    ref = Path(__file__).parent / "reference" / "g5_rigid_unsteady.h5"
+    refused(capsys, ["aircraft", ref, "--speeds", speeds, "--allow-extrapolation", "--f06", tmp_path / "x.f06"],
+            message)
+    assert not any(tmp_path.iterdir())
+    edge = DOUBLET_LATTICE_MACH * SEA_LEVEL_SPEED_OF_SOUND_M_S
+    check_sweep_speeds([1.0, 0.999 * edge])  # just inside both limits: accepted
+    with pytest.raises(Exception, match="Mach"):
+        check_sweep_speeds([1.0, 1.001 * edge])

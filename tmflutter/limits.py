@@ -22,6 +22,9 @@ AIRSPEED_M_S = (1.0, 400.0)
 # warning there).
 MACH_LIMIT = 0.95
 MACH_WARNING = 0.9
+# The doublet lattice's tables are built below Mach 0.9 (its subsonic kernel), and an aircraft's sweep
+# stays there too: its tables hold one Mach number, the sweep's airspeeds may reach another.
+DOUBLET_LATTICE_MACH = 0.9
 # 1 rpm to 100 000 rpm: the identification also needs one revolution per record (identify).
 ROTOR_SPEED_RAD_S = (2.0 * math.pi / 60.0, 1e5 * 2.0 * math.pi / 60.0)
 # 1 % of sea level (above 30 km) to four times sea level.

@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..analysis.aircraft.flutter import aircraft_flutter
+    from ..analysis.aircraft.flutter import aircraft_flutter, check_sweep_speeds
     from ..io.hdf5 import read_aircraft_model
     if args.plot:
         check_plot_path(args.plot, args)
@@ -42,6 +42,7 @@ def run(args) -> int:
     tm = None if args.no_propeller else analysable(args.file, "the aircraft")
     if args.speeds is not None:
         speeds = args.speeds
+        check_sweep_speeds(speeds, tm)
     elif tm is not None:
         speeds = np.arange(tm.airspeed_m_s.min(), tm.airspeed_m_s.max() + 1e-9, 1.0)
     else:

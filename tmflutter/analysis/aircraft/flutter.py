@@ -13,7 +13,7 @@ from ...aircraft_model import AircraftModel
 from ...conventions import DAMPING_CONVENTIONS, angular_momentum, finite_or_none, nastran_g, whirl_sense
 from ...errors import InputError
 from ...transfer_matrix import TransferMatrix
-from ...limits import AIRSPEED_M_S, MACH_LIMIT
+from ...limits import AIRSPEED_M_S, DOUBLET_LATTICE_MACH
 from ...units import SEA_LEVEL_DENSITY_KG_M3, SEA_LEVEL_SPEED_OF_SOUND_M_S
 from ..flutter import AerodynamicLoads, FlutterSweep, FrequencyTable, ReducedFrequencyTable, pk_sweep, pk_sweep_refined
 
@@ -195,13 +195,13 @@ class AircraftProblem:
 
 
 def check_sweep_speeds(speeds: np.ndarray, tm: TransferMatrix | None = None) -> None:
-    """Refuse a sweep a user asks for beyond the airspeed limits, or beyond the Mach number the
-    aerodynamics hold at (the doublet lattice is subsonic, and so is the strip theory of the
-    propellers; ``--allow-extrapolation`` extrapolates H in airspeed only) — at the speed of sound
-    the transfer matrix was identified at (sea level without one)."""
+    """Refuse a sweep beyond the airspeed limits, or beyond the Mach number the aerodynamics hold at:
+    the doublet lattice's subsonic limit, below the strip theory's (``--allow-extrapolation``
+    extrapolates H in airspeed only, never past these) — at the lowest speed of sound the transfer
+    matrix was identified at (sea level without one)."""
     speeds = np.asarray(speeds, dtype=float)
     lo, hi = AIRSPEED_M_S
-    outside = speeds[(speeds < lo) | (speeds > hi)]
+    outside = speeds[~((speeds >= lo) & (speeds <= hi))]
     if outside.size:
         raise InputError(f"the sweep reaches {outside[0]:g} m/s: its airspeeds must lie in [{lo:g}, {hi:g}] m/s")
     a = SEA_LEVEL_SPEED_OF_SOUND_M_S
@@ -209,9 +209,9 @@ def check_sweep_speeds(speeds: np.ndarray, tm: TransferMatrix | None = None) -> 
     if recorded is not None and np.all(np.isfinite(recorded)):
         a = float(np.min(recorded))
     mach = float(np.max(speeds)) / a
-    if mach > MACH_LIMIT:
+    if mach >= DOUBLET_LATTICE_MACH:
         raise InputError(f"the sweep reaches Mach {mach:.3g} ({np.max(speeds):g} m/s at a speed of sound of {a:.4g} "
-                         f"m/s): beyond {MACH_LIMIT:g}, where the aerodynamics have no transonic model")
+                         f"m/s): at or beyond {DOUBLET_LATTICE_MACH:g}, where the aerodynamics have no transonic model")
 
 
 def aircraft_flutter(model: AircraftModel, speeds: np.ndarray, tm: TransferMatrix | None = None,
