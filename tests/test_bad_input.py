@@ -528,8 +528,8 @@ def test_a_version_1_file_of_the_inflow_model_is_refused(h5_file, capsys):
     (["--rpm-fractions", "0.5,0"], "rpm fraction must lie in (0, 1.5], got 0"),
     (["--rpm-fractions", "1.6"], "rpm fraction must lie in (0, 1.5], got 1.6"),
     (["--rpm-fractions", "nan"], "rpm fraction must lie in (0, 1.5], got nan"),
-    (["--collective-offsets", "x"], "not a comma-separated list of numbers"),
-    (["--nacelle-scales", "1", "--rpm-fractions", "", "--collective-offsets", "20", "--weakened-scale", "0.05"],
+    (["--collective-offsets", "x"], "'x' in 'x' is not a number"),
+    (["--nacelle-scales", "1", "--rpm-fractions", "1", "--collective-offsets", "20", "--weakened-scale", "0.05"],
      "collective offset +20° (blade collective 54.16°, windmilling 34.16° at 110 m/s)"),
 ])
 def test_bad_wingtip_grids_are_refused(workdir, capsys, argv, message):
